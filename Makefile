@@ -1,0 +1,40 @@
+# Two commands on a fresh machine: `make run` and `make test` (both create .venv if needed).
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+STAMP   = $(VENV)/.installed
+CONFIG ?= configs/pipeline.yaml
+CORES  ?= 2
+
+.PHONY: run test test-slow lint format bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+## run: the default pipeline on the shipped configs, writing results/
+run: $(STAMP)
+	$(BIN)/snakemake --snakefile workflows/Snakefile --configfile $(CONFIG) --cores $(CORES)
+
+## test: lint, format check and the test suite (slow physics runs excluded)
+test: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python -m pytest
+
+## test-slow: only the long physics runs
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -m slow
+
+format: $(STAMP)
+	$(BIN)/ruff format .
+	$(BIN)/ruff check --fix .
+
+## bench: print the benchmark figures quoted in the README
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_cooling.py
+
+clean:
+	rm -rf $(VENV) results .snakemake .pytest_cache .ruff_cache

@@ -1,0 +1,28 @@
+"""The ``hydrotools`` command line: one Click group, a sub-group per domain.
+
+Commands parse options and config, call the Python API, write through :mod:`hydrotools.io`
+and report progress; no physics lives here. User errors (:class:`~hydrotools.errors.InputError`)
+print one line and exit with code 2.
+"""
+
+from __future__ import annotations
+
+import click
+
+from hydrotools._version import __version__
+from hydrotools.cli.common import HydrotoolsGroup
+from hydrotools.cli.cooling import cooling
+
+
+@click.group(cls=HydrotoolsGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="hydrotools")
+def main() -> None:
+    """hydrotools: primordial cooling, SH03 star formation and small SPH boxes.
+
+    Every command has --help. Commands that write results take -o/--output and refuse to
+    overwrite a file without --force; those that read a config take --config FILE and
+    repeatable --set key.path=value overrides.
+    """
+
+
+main.add_command(cooling)

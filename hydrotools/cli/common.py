@@ -1,0 +1,101 @@
+"""Shared CLI pieces: error handling, config and output options."""
+
+from __future__ import annotations
+
+import functools
+import shlex
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+from hydrotools.config import load_config
+from hydrotools.errors import ConvergenceError, InputError
+from hydrotools.io import check_output
+
+T = TypeVar("T")
+
+
+class UserError(click.ClickException):
+    """A bad input: one line on stderr, exit code 2."""
+
+    exit_code = 2
+
+
+class HydrotoolsGroup(click.Group):
+    """A group whose commands turn hydrotools errors into clean messages."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        """Run the command, mapping InputError to exit 2 and ConvergenceError to exit 1."""
+        try:
+            return super().invoke(ctx)
+        except InputError as exc:
+            raise UserError(str(exc)) from None
+        except ConvergenceError as exc:
+            raise click.ClickException(str(exc)) from None
+
+
+def config_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Add ``--config FILE`` and repeatable ``--set key.path=value``."""
+
+    @click.option(
+        "--config",
+        "config_path",
+        type=click.Path(dir_okay=False, path_type=Path),
+        default=None,
+        help="YAML config file (defaults apply to keys it leaves out).",
+    )
+    @click.option(
+        "--set",
+        "overrides",
+        multiple=True,
+        metavar="KEY.PATH=VALUE",
+        help="Override one config entry, e.g. --set table.grid.T_step_dex=0.005 (repeatable).",
+    )
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        return func(*args, **kwargs)
+
+    return wrapper
+
+
+def output_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Add required ``-o/--output`` and ``--force``."""
+
+    @click.option(
+        "-o",
+        "--output",
+        type=click.Path(dir_okay=False, path_type=Path),
+        required=True,
+        help="Output file; parent folders are created.",
+    )
+    @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        return func(*args, **kwargs)
+
+    return wrapper
+
+
+def load(cls: type[T], config_path: Path | None, overrides: tuple[str, ...]) -> T:
+    """Load a config; errors (``InputError``) exit with 2 through :class:`HydrotoolsGroup`."""
+    if config_path is not None and not config_path.is_file():
+        raise InputError(f"config file {config_path} does not exist")
+    return load_config(cls, config_path, overrides)
+
+
+def prepare_output(path: Path, force: bool) -> Path:
+    """Check the output before any work is done (see :func:`hydrotools.io.check_output`)."""
+    return check_output(path, force)
+
+
+def command_line() -> str:
+    """The command line that is running, for provenance."""
+    return shlex.join(["hydrotools", *sys.argv[1:]])
+
+
+def fail(message: str) -> None:
+    """Stop with a user error (exit 2)."""
+    raise InputError(message)

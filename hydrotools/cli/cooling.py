@@ -1,0 +1,200 @@
+"""``hydrotools cooling ...``: tables, single-point rates, parcel evolution, plots."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+import numpy as np
+
+from hydrotools.cli.common import (
+    command_line,
+    config_options,
+    load,
+    output_options,
+    prepare_output,
+)
+from hydrotools.config import describe, parse_quantity
+from hydrotools.constants import YEAR
+from hydrotools.cooling import CoolingModel, uvb_from_name
+from hydrotools.cooling.config import CoolingConfig
+from hydrotools.cooling.parcel import evolve_parcel
+from hydrotools.cooling.tables import build_table, log_grid
+from hydrotools.io import open_dataset, write_dataset
+from hydrotools.plotting import plot_cooling_curves, plot_parcel
+
+UVB_HELP = "UV background: none, katz96, treecool (GADGET-4's table, shipped) or a TREECOOL path."
+
+
+@click.group()
+def cooling() -> None:
+    """Primordial H+He cooling from the Katz, Weinberg & Hernquist (1996) rates."""
+
+
+def _model(cfg: CoolingConfig, redshift: float) -> CoolingModel:
+    return CoolingModel(
+        cfg.hydrogen_fraction, uvb_from_name(cfg.uvb), redshift, cfg.rate_table_step_dex
+    )
+
+
+@cooling.command("table")
+@config_options
+@click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
+@click.option(
+    "--redshift",
+    "redshifts",
+    multiple=True,
+    help="Redshift of the table (repeatable); overrides table.redshifts.",
+)
+@output_options
+def table_cmd(config_path, overrides, uvb, redshifts, output, force):
+    """Build an equilibrium cooling table over (redshift, n_H, T) and write it as netCDF."""
+    extra = []
+    if uvb is not None:
+        extra.append(f"uvb={uvb}")
+    if redshifts:
+        extra.append(f"table.redshifts=[{', '.join(redshifts)}]")
+    cfg = load(CoolingConfig, config_path, (*overrides, *extra))
+    prepare_output(output, force)
+    g = cfg.table.grid
+    nH = log_grid(g.nH_min, g.nH_max, g.nH_step_dex, "n_H", "cm^-3")
+    T = log_grid(g.T_min, g.T_max, g.T_step_dex, "T", "K")
+    uv = uvb_from_name(cfg.uvb)
+    total = len(cfg.table.redshifts) * nH.size * T.size
+    with click.progressbar(
+        length=total, label="cooling table", file=click.get_text_stream("stderr")
+    ) as bar:
+        ds = build_table(
+            cfg.hydrogen_fraction,
+            uv,
+            cfg.table.redshifts,
+            nH,
+            T,
+            cfg.rate_table_step_dex,
+            progress=bar.update,
+        )
+    write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
+    click.echo(f"wrote {output} ({len(cfg.table.redshifts)} x {nH.size} x {T.size} points)")
+
+
+@cooling.command("rate")
+@config_options
+@click.option("--T", "T", required=True, help='Temperature [K], e.g. 1e5 or "1e5 K".')
+@click.option(
+    "--nH", "nH", required=True, help='Hydrogen density [cm^-3], e.g. 0.1 or "0.1 cm^-3".'
+)
+@click.option("--redshift", default="0", show_default=True, help="Redshift.")
+@click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
+    """Print the equilibrium abundances and every cooling/heating channel at one (n_H, T)."""
+    extra = [f"uvb={uvb}"] if uvb is not None else []
+    cfg = load(CoolingConfig, config_path, (*overrides, *extra))
+    T_K = parse_quantity(T, "K", "--T")
+    nH_cc = parse_quantity(nH, "cm^-3", "--nH")
+    z = parse_quantity(redshift, None, "--redshift")
+    model = _model(cfg, z)
+    res = model.channels(nH_cc, T_K)
+    t_cool = float(model.cooling_time(nH_cc, T_K))
+    u = float(model.internal_energy(nH_cc, T_K))
+    values = {k: float(v) for k, v in res.items()}
+    if as_json:
+        out = {
+            "T": {"value": T_K, "units": "K"},
+            "n_H": {"value": nH_cc, "units": "cm^-3"},
+            "redshift": z,
+            "uv_background": model.uvb.describe(),
+            "abundances": {
+                k: values[k] for k in ("x_HI", "x_HII", "x_HeI", "x_HeII", "x_HeIII", "x_e")
+            },
+            "mu": values["mu"],
+            "u": {"value": u, "units": "erg g^-1"},
+            "cooling_time": {"value": t_cool, "units": "s"},
+            "rates_units": "erg s^-1 cm^-3",
+            "rates": {k: v for k, v in values.items() if not k.startswith("x_") and k != "mu"},
+        }
+        click.echo(json.dumps(out, indent=2))
+        return
+    click.echo(f"T = {T_K:.6g} K, n_H = {nH_cc:.6g} cm^-3, z = {z:g}, UVB: {model.uvb.describe()}")
+    click.echo("abundances (n_X / n_H):")
+    for k in ("x_HI", "x_HII", "x_HeI", "x_HeII", "x_HeIII", "x_e"):
+        click.echo(f"  {k:<10} {values[k]:.6e}")
+    click.echo(f"  {'mu':<10} {values['mu']:.6f}")
+    click.echo(f"u = {u:.6e} erg/g, cooling time = {t_cool:.6e} s = {t_cool / YEAR:.6e} yr")
+    click.echo("rates [erg s^-1 cm^-3]        (and / n_H^2 [erg cm^3 s^-1])")
+    for k, v in values.items():
+        if k.startswith("x_") or k == "mu":
+            continue
+        click.echo(f"  {k:<20} {v: .6e}   {v / nH_cc**2: .6e}")
+
+
+@cooling.command("evolve")
+@config_options
+@click.option("--nH", "nH", default=None, help="Hydrogen density [cm^-3]; sets evolve.nH.")
+@click.option("--T0", "T0", default=None, help="Initial temperature [K]; sets evolve.T0.")
+@click.option("--t-end", "t_end", default=None, help='End time, e.g. "1e9 yr" or 1e9yr [yr].')
+@click.option("--redshift", default=None, help="Redshift; sets evolve.redshift.")
+@click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
+@click.option(
+    "--plot",
+    "plot_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write T(t) as a PNG.",
+)
+@output_options
+def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, output, force):
+    """Cool a parcel at fixed density (implicit backward Euler) and write T(t), u(t)."""
+    extra = [
+        f"evolve.{key}={value}"
+        for key, value in (("nH", nH), ("T0", T0), ("t_end", t_end), ("redshift", redshift))
+        if value is not None
+    ]
+    if uvb is not None:
+        extra.append(f"uvb={uvb}")
+    cfg = load(CoolingConfig, config_path, (*overrides, *extra))
+    prepare_output(output, force)
+    if plot_path is not None:
+        prepare_output(plot_path, force)
+    ev = cfg.evolve
+    model = _model(cfg, ev.redshift)
+    ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
+    write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
+    click.echo(
+        f"wrote {output}: T from {ev.T0:.4g} K to {float(ds['T'][-1]):.4g} K "
+        f"in {ev.t_end:.4g} yr ({ds.attrs['steps']} steps)"
+    )
+    if plot_path is not None:
+        plot_parcel(ds, plot_path)
+        click.echo(f"wrote {plot_path}")
+
+
+@cooling.command("plot")
+@click.argument("table_path", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--nH",
+    "nH",
+    multiple=True,
+    help="n_H [cm^-3] to draw (repeatable; nearest table value). Default: nearest to 1e-3.",
+)
+@click.option(
+    "--redshift",
+    "redshifts",
+    multiple=True,
+    help="Redshift to draw (repeatable; nearest). Default: every redshift in the table.",
+)
+@output_options
+def plot_cmd(table_path, nH, redshifts, output, force):
+    """Plot the cooling curve Lambda/n_H^2 against T, with every channel, from a table."""
+    prepare_output(output, force)
+    ds = open_dataset(table_path)
+    if "cooling" not in ds or "T" not in ds.coords:
+        raise click.UsageError(f"{table_path} is not a cooling table")
+    nHs = [parse_quantity(v, "cm^-3", "--nH") for v in nH] or [1e-3]
+    zs = [parse_quantity(v, None, "--redshift") for v in redshifts] or [
+        float(z) for z in np.atleast_1d(ds["redshift"].values)
+    ]
+    selections = [(z, n) for n in nHs for z in zs]
+    plot_cooling_curves(ds, selections, output)
+    click.echo(f"wrote {output}")

@@ -1,0 +1,83 @@
+"""Configuration of the cooling commands (``configs/cooling.yaml``)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from hydrotools.config import (
+    ConfigError,
+    non_negative,
+    open_unit_interval,
+    param,
+    positive,
+    section,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class GridConfig:
+    """The (n_H, T) grid of a cooling table."""
+
+    T_min: float = param(10.0, unit="K", doc="lowest temperature", check=positive)
+    T_max: float = param(1e9, unit="K", doc="highest temperature", check=positive)
+    T_step_dex: float = param(0.01, doc="temperature spacing [dex]", check=positive)
+    nH_min: float = param(1e-8, unit="cm^-3", doc="lowest hydrogen density", check=positive)
+    nH_max: float = param(1e4, unit="cm^-3", doc="highest hydrogen density", check=positive)
+    nH_step_dex: float = param(0.25, doc="hydrogen density spacing [dex]", check=positive)
+
+    def __post_init__(self) -> None:
+        if not self.T_max > self.T_min:
+            raise ConfigError(
+                "T_max", f"must exceed T_min ({self.T_min!r} K), got {self.T_max!r} K"
+            )
+        if not self.nH_max > self.nH_min:
+            raise ConfigError(
+                "nH_max", f"must exceed nH_min ({self.nH_min!r} cm^-3), got {self.nH_max!r} cm^-3"
+            )
+        if self.T_min < 10.0 * (1 - 1e-12) or self.T_max > 1e9 * (1 + 1e-12):
+            raise ConfigError("T_min", "the Katz96 rate table covers 10 K to 1e9 K only")
+
+
+@dataclasses.dataclass(frozen=True)
+class TableConfig:
+    """``hydrotools cooling table``."""
+
+    redshifts: tuple[float, ...] = param([0.0, 3.0, 6.0], doc="redshifts", check=non_negative)
+    grid: GridConfig = section(GridConfig)
+
+    def __post_init__(self) -> None:
+        if not self.redshifts:
+            raise ConfigError("redshifts", "needs at least one redshift")
+        if len(set(self.redshifts)) != len(self.redshifts) or list(self.redshifts) != sorted(
+            self.redshifts
+        ):
+            raise ConfigError("redshifts", f"must increase strictly, got {list(self.redshifts)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class EvolveConfig:
+    """``hydrotools cooling evolve``: a parcel cooling at fixed density."""
+
+    nH: float = param(0.1, unit="cm^-3", doc="hydrogen density", check=positive)
+    T0: float = param(1e6, unit="K", doc="initial temperature", check=positive)
+    t_end: float = param(1e9, unit="yr", doc="end time", check=positive)
+    redshift: float = param(0.0, doc="redshift (UV background, Compton)", check=non_negative)
+    step_fraction: float = param(
+        0.01, doc="largest step as a fraction of the cooling time", check=positive
+    )
+    n_output: int = param(200, doc="number of output times (log-spaced)", check=positive)
+
+
+@dataclasses.dataclass(frozen=True)
+class CoolingConfig:
+    """Everything the ``hydrotools cooling`` commands read; defaults are Katz96's."""
+
+    hydrogen_fraction: float = param(0.76, doc="hydrogen mass fraction X", check=open_unit_interval)
+    uvb: str = param(
+        "none", doc="UV background: none, katz96, treecool (the packaged table) or a file path"
+    )
+    rate_table_step_dex: float = param(
+        1e-3, doc="spacing of the interpolated Katz96 rate table [dex]", check=positive
+    )
+    table: TableConfig = section(TableConfig)
+    evolve: EvolveConfig = section(EvolveConfig)

@@ -1,0 +1,240 @@
+"""Cooling and heating channels, Lambda_net, mean molecular weight and u <-> T.
+
+Channels are Katz96 Table 1 (erg s^-1 cm^-3): collisional excitation of H0 and He+,
+collisional ionisation of H0, He0, He+, recombination of H+, He+, He++, dielectronic
+recombination of He+, free-free, plus
+
+* Compton exchange with the CMB (Ikeuchi & Ostriker 1986, as used by Katz96):
+  ``Lambda_C = 5.41e-36 n_e (T - T_CMB(z)) (1+z)^4``. **T_CMB is subtracted**, as GADGET does,
+  so the CMB is a heat bath: gas colder than T_CMB is Compton *heated*. Positive values count
+  as cooling, negative ones as heating.
+* photo-heating ``n_H0 eps_HI + n_He0 eps_HeI + n_He+ eps_HeII``.
+
+``Lambda_net = cooling - heating``, and ``du/dt = -Lambda_net / rho`` (the seed's energy
+equation). Gas density and hydrogen density are tied by ``rho = n_H m_p / X`` (helium counted
+as 4 m_p, as in Katz96 and GADGET), so that
+
+    mu = (1 + 4y) / (1 + y + x_e),      u = k T / ((gamma - 1) mu m_p).
+
+``temperature_from_u`` inverts the second relation with mu iterated self-consistently: it
+solves ``T (1 + y + x_e(T)) = U`` (monotonic in T) by the Illinois variant of regula falsi on
+ln T inside the bracket ``[U / (2 + 3y), U / (1 + y)]`` that the bounds on x_e give.
+"""
+
+import numba
+import numpy as np
+
+from hydrotools.constants import GAMMA, K_BOLTZMANN, M_PROTON
+from hydrotools.cooling.equilibrium import (
+    P_COMPTON,
+    P_E_HEI,
+    P_E_HEII,
+    P_E_HI,
+    P_INV_DLOGT,
+    P_LOGT0,
+    P_NT,
+    P_TCMB,
+    P_Y,
+    rate,
+    solve_equilibrium,
+    table_index,
+)
+from hydrotools.cooling.rates import (
+    C_DIEL_HEII,
+    C_EXC_HEII,
+    C_EXC_HI,
+    C_FF,
+    C_ION_HEI,
+    C_ION_HEII,
+    C_ION_HI,
+    C_REC_HEII,
+    C_REC_HEIII,
+    C_REC_HII,
+)
+
+_JIT = {"cache": True, "nogil": True}
+
+#: Names of the channels returned by :func:`channels`, in order [erg s^-1 cm^-3].
+CHANNEL_NAMES: tuple[str, ...] = (
+    "excitation_HI",
+    "excitation_HeII",
+    "ionisation_HI",
+    "ionisation_HeI",
+    "ionisation_HeII",
+    "recombination_HII",
+    "recombination_HeII",
+    "recombination_HeIII",
+    "dielectronic_HeII",
+    "free_free",
+    "compton",
+    "photoheating_HI",
+    "photoheating_HeI",
+    "photoheating_HeII",
+)
+N_CHANNELS = len(CHANNEL_NAMES)
+N_COOLING_CHANNELS = 11  # the first 11 cool (Compton may be negative), the last 3 heat
+
+#: k / ((gamma - 1) m_p): u = U_PER_T * T / mu  [erg g^-1 K^-1]
+U_PER_T = K_BOLTZMANN / ((GAMMA - 1.0) * M_PROTON)
+T_RTOL = 1e-12
+MAX_ITER_T = 100
+
+
+@numba.njit(inline="always", **_JIT)
+def channels(nH, T, xHI, xHII, xHeI, xHeII, xHeIII, xe, table, params):
+    """Every channel of Katz96 Table 1 plus Compton and photo-heating [erg s^-1 cm^-3].
+
+    Returns a tuple in the order of :data:`CHANNEL_NAMES`; the ``x_*`` are number densities
+    over n_H from :func:`~hydrotools.cooling.equilibrium.solve_equilibrium`.
+    """
+    i, w = table_index(T, params)
+    n2 = nH * nH * xe  # n_e n_H
+    return (
+        rate(table, i, w, C_EXC_HI) * n2 * xHI,
+        rate(table, i, w, C_EXC_HEII) * n2 * xHeII,
+        rate(table, i, w, C_ION_HI) * n2 * xHI,
+        rate(table, i, w, C_ION_HEI) * n2 * xHeI,
+        rate(table, i, w, C_ION_HEII) * n2 * xHeII,
+        rate(table, i, w, C_REC_HII) * n2 * xHII,
+        rate(table, i, w, C_REC_HEII) * n2 * xHeII,
+        rate(table, i, w, C_REC_HEIII) * n2 * xHeIII,
+        rate(table, i, w, C_DIEL_HEII) * n2 * xHeII,
+        rate(table, i, w, C_FF) * n2 * (xHII + xHeII + 4.0 * xHeIII),
+        params[P_COMPTON] * nH * xe * (T - params[P_TCMB]),
+        nH * xHI * params[P_E_HI],
+        nH * xHeI * params[P_E_HEI],
+        nH * xHeII * params[P_E_HEII],
+    )
+
+
+@numba.njit(inline="always", **_JIT)
+def net_cooling_at_T(nH, T, x_guess, table, params):
+    """Lambda_net [erg s^-1 cm^-3] of equilibrium gas, with x_e and the iteration count.
+
+    Returns ``(Lambda_net, x_e, n_iter)``; ``n_iter < 0`` flags a failed equilibrium solve.
+    """
+    r = solve_equilibrium(nH, T, x_guess, table, params)
+    c = channels(nH, T, r[0], r[1], r[2], r[3], r[4], r[5], table, params)
+    net = 0.0
+    for k in range(N_COOLING_CHANNELS):
+        net += c[k]
+    for k in range(N_COOLING_CHANNELS, N_CHANNELS):
+        net -= c[k]
+    return net, r[5], r[6]
+
+
+@numba.njit(inline="always", **_JIT)
+def mu_of(xe: float, params: np.ndarray) -> float:
+    """Mean molecular weight (1 + 4y) / (1 + y + x_e)."""
+    y = params[P_Y]
+    return (1.0 + 4.0 * y) / (1.0 + y + xe)
+
+
+@numba.njit(inline="always", **_JIT)
+def u_of(T: float, xe: float, params: np.ndarray) -> float:
+    """Specific internal energy [erg g^-1] of gas at T [K] with x_e = n_e/n_H."""
+    return U_PER_T * T / mu_of(xe, params)
+
+
+@numba.njit(inline="always", **_JIT)
+def table_T_range(params: np.ndarray) -> tuple[float, float]:
+    """Lowest and highest temperature [K] of the rate table."""
+    lo = params[P_LOGT0]
+    hi = lo + (params[P_NT] - 1.0) / params[P_INV_DLOGT]
+    return 10.0**lo, 10.0**hi
+
+
+@numba.njit(**_JIT)
+def temperature_from_u(nH, u, x_guess, table, params):
+    """Temperature of equilibrium gas with specific energy ``u`` [erg g^-1] at ``nH`` [cm^-3].
+
+    Returns ``(T, x_e, status)``: status 0 on success, 1 if T lies below the rate table,
+    2 above it, -1 if the iteration bound was hit (or the equilibrium solve failed).
+    """
+    y = params[P_Y]
+    U = u * (1.0 + 4.0 * y) / U_PER_T  # = T (1 + y + x_e)
+    T_min, T_max = table_T_range(params)
+    a = np.log(max(U / (2.0 + 3.0 * y), T_min))
+    b = np.log(min(U / (1.0 + y), T_max))
+    if U / (1.0 + y) < T_min * (1.0 - 1e-12):
+        return T_min, 0.0, 1
+    if U / (2.0 + 3.0 * y) > T_max * (1.0 + 1e-12):
+        return T_max, 0.0, 2
+    lnU = np.log(U)
+    ra = solve_equilibrium(nH, np.exp(a), x_guess, table, params)
+    fa = a + np.log(1.0 + y + ra[5]) - lnU
+    if fa >= 0.0:
+        if fa > 1e-12:
+            return T_min, ra[5], 1
+        return np.exp(a), ra[5], 0
+    rb = solve_equilibrium(nH, np.exp(b), ra[5], table, params)
+    fb = b + np.log(1.0 + y + rb[5]) - lnU
+    if fb <= 0.0:
+        if fb < -1e-12:
+            return T_max, rb[5], 2
+        return np.exp(b), rb[5], 0
+    xe = rb[5]
+    # Illinois: b is the newest iterate, [a, b] always brackets the root
+    for _ in range(MAX_ITER_T):
+        c = (a * fb - b * fa) / (fb - fa)
+        rc = solve_equilibrium(nH, np.exp(c), xe, table, params)
+        if rc[6] < 0:
+            return np.exp(c), rc[5], -1
+        xe = rc[5]
+        fc = c + np.log(1.0 + y + xe) - lnU
+        if fc == 0.0:
+            return np.exp(c), xe, 0
+        if (fc > 0.0) != (fb > 0.0):
+            a, fa = b, fb
+        else:
+            fa *= 0.5
+        b, fb = c, fc
+        if abs(b - a) <= T_RTOL:
+            return np.exp(c), xe, 0
+    return np.exp(b), xe, -1
+
+
+@numba.njit(parallel=True, **_JIT)
+def channels_grid(nH, T, table, params, abund, chan, iters):
+    """Abundances (n, 6) and channels (n, N_CHANNELS) for pairs (nH[k], T[k]), in parallel."""
+    for k in numba.prange(nH.size):
+        r = solve_equilibrium(nH[k], T[k], -1.0, table, params)
+        abund[k, 0], abund[k, 1], abund[k, 2] = r[0], r[1], r[2]
+        abund[k, 3], abund[k, 4], abund[k, 5] = r[3], r[4], r[5]
+        iters[k] = r[6]
+        c = channels(nH[k], T[k], r[0], r[1], r[2], r[3], r[4], r[5], table, params)
+        for j in range(N_CHANNELS):
+            chan[k, j] = c[j]
+
+
+@numba.njit(parallel=True, **_JIT)
+def net_cooling_T_grid(nH, T, table, params, out, xe, iters):
+    """Lambda_net [erg s^-1 cm^-3] and x_e for pairs (nH[k], T[k]), in parallel."""
+    for k in numba.prange(nH.size):
+        r = net_cooling_at_T(nH[k], T[k], -1.0, table, params)
+        out[k] = r[0]
+        xe[k] = r[1]
+        iters[k] = r[2]
+
+
+@numba.njit(parallel=True, **_JIT)
+def net_cooling_u_grid(nH, u, table, params, out, T, status):
+    """Lambda_net [erg s^-1 cm^-3] and T [K] for pairs (nH[k], u[k]) with the mu iteration."""
+    for k in numba.prange(nH.size):
+        t, xe, st = temperature_from_u(nH[k], u[k], -1.0, table, params)
+        T[k] = t
+        status[k] = st
+        r = net_cooling_at_T(nH[k], t, xe, table, params)
+        out[k] = r[0]
+        if r[2] < 0:
+            status[k] = -1
+
+
+@numba.njit(parallel=True, **_JIT)
+def temperature_grid(nH, u, table, params, T, xe, status):
+    """:func:`temperature_from_u` for pairs (nH[k], u[k]) in parallel."""
+    for k in numba.prange(nH.size):
+        r = temperature_from_u(nH[k], u[k], -1.0, table, params)
+        T[k] = r[0]
+        xe[k] = r[1]
+        status[k] = r[2]

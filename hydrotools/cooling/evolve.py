@@ -1,0 +1,158 @@
+"""Implicit isochoric cooling: du/dt = -Lambda_net(u, rho) / rho over an arbitrary step.
+
+Backward Euler (first order, unconditionally stable):
+
+    u_new = u_old - dt Lambda_net(u_new, rho) / rho .
+
+Because u is a monotonic function of T for equilibrium gas (u = k T / ((gamma-1) mu(T) m_p)),
+the equation is solved for T instead of u, which avoids nesting the mu iteration inside the
+root finder:
+
+    g(T) = u(T) - u_old + dt Lambda_net(T) / rho = 0 .
+
+The root is bracketed by stepping from T_old in factors of 1.1 in the direction the net rate
+points (downward when cooling, upward when heating), the way GADGET brackets its implicit
+cooling step, so the root found is the first one the gas meets; the Illinois method then
+converges to ``|d ln T| <= 1e-12``. The answer is never below ``u(T_min)`` of the rate
+table (a floor, reached only by steps that would cool through it) and never above
+``u(T_max)`` (a ceiling), so u stays positive. For ``dt`` much longer than the cooling time
+the solution lands on the equilibrium temperature where Lambda_net = 0.
+"""
+
+import numba
+import numpy as np
+
+from hydrotools.constants import M_PROTON
+from hydrotools.cooling.cooling import net_cooling_at_T, table_T_range, temperature_from_u, u_of
+from hydrotools.cooling.equilibrium import P_X
+
+_JIT = {"cache": True, "nogil": True}
+_BRACKET = 1.1
+T_RTOL = 1e-12
+MAX_ITER = 200
+
+
+@numba.njit(inline="always", **_JIT)
+def _g(T, nH, rho, u_old, dt, xe, table, params):
+    net, xe_new, it = net_cooling_at_T(nH, T, xe, table, params)
+    return u_of(T, xe_new, params) - u_old + dt * net / rho, xe_new, it
+
+
+@numba.njit(**_JIT)
+def cool_isochoric(u_old, rho, dt, table, params):
+    """One backward-Euler step of du/dt = -Lambda_net/rho at fixed density.
+
+    Parameters
+    ----------
+    u_old : float
+        Specific internal energy at the start of the step [erg g^-1].
+    rho : float
+        Gas density [g cm^-3] (n_H = X rho / m_p).
+    dt : float
+        Step [s], >= 0.
+    table, params : numpy.ndarray
+        Rate table and parameter vector of a :class:`~hydrotools.cooling.CoolingModel`
+        (the UV background and Compton terms of its redshift).
+
+    Returns
+    -------
+    tuple
+        ``(u_new, T_new, status)``: status 0 on success, 1 when the floor u(T_min) was hit,
+        2 when the ceiling u(T_max) was hit, -1 when an iteration bound was reached.
+    """
+    nH = params[P_X] * rho / M_PROTON
+    T_min, T_max = table_T_range(params)
+    T0, xe, st = temperature_from_u(nH, u_old, -1.0, table, params)
+    if st < 0:
+        return u_old, T0, -1
+    if st != 0:  # u_old off the table: start from the clamped end of it
+        _, xe, _ = net_cooling_at_T(nH, T0, xe, table, params)
+        u_old = u_of(T0, xe, params)
+    fa, xe, _ = _g(T0, nH, rho, u_old, dt, xe, table, params)
+    if fa == 0.0 or dt == 0.0:
+        return u_old, T0, 0
+    # bracket: walk from T0 in the direction of the net rate until g changes sign
+    down = fa > 0.0
+    a = np.log(T0)
+    end = np.log(T_min) if down else np.log(T_max)
+    step = -np.log(_BRACKET) if down else np.log(_BRACKET)
+    for _ in range(MAX_ITER):
+        b = a + step
+        if (b <= end) if down else (b >= end):
+            b = end
+        fb, xe, it = _g(np.exp(b), nH, rho, u_old, dt, xe, table, params)
+        if it < 0:
+            return u_old, np.exp(b), -1
+        if (fb <= 0.0) if down else (fb >= 0.0):
+            break
+        if b == end:  # no root inside the table: floor (cooling) or ceiling (heating)
+            return u_of(np.exp(b), xe, params), np.exp(b), 1 if down else 2
+        a, fa = b, fb
+    if fb == 0.0:
+        return u_of(np.exp(b), xe, params), np.exp(b), 0
+    # Illinois: b is the newest iterate, [a, b] always brackets the root
+    for _ in range(MAX_ITER):
+        c = (a * fb - b * fa) / (fb - fa)
+        fc, xe, it = _g(np.exp(c), nH, rho, u_old, dt, xe, table, params)
+        if it < 0:
+            return u_old, np.exp(c), -1
+        if fc == 0.0:
+            b = c
+            break
+        if (fc > 0.0) != (fb > 0.0):
+            a, fa = b, fb
+        else:
+            fa *= 0.5
+        b, fb = c, fc
+        if abs(b - a) <= T_RTOL:
+            break
+    else:
+        return u_old, np.exp(b), -1
+    T = np.exp(b)
+    return u_of(T, xe, params), T, 0
+
+
+@numba.njit(parallel=True, **_JIT)
+def cool_isochoric_grid(u_old, rho, dt, table, params, u_new, T_new, status):
+    """:func:`cool_isochoric` for each element (u_old[k], rho[k], dt[k]) in parallel."""
+    for k in numba.prange(u_old.size):
+        r = cool_isochoric(u_old[k], rho[k], dt[k], table, params)
+        u_new[k] = r[0]
+        T_new[k] = r[1]
+        status[k] = r[2]
+
+
+@numba.njit(**_JIT)
+def cool_parcel(u0, rho, t_out, step_fraction, max_steps, table, params, u_out, T_out):
+    """Integrate a parcel at fixed density to the times ``t_out`` [s] (increasing, >= 0).
+
+    Each backward-Euler step is at most ``step_fraction`` times the current cooling time
+    u rho / |Lambda_net| and never passes the next output time. Fills ``u_out`` [erg g^-1]
+    and ``T_out`` [K]; returns the number of steps taken, or -1 if ``max_steps`` was reached
+    or a step failed.
+    """
+    nH = params[P_X] * rho / M_PROTON
+    u = u0
+    t = 0.0
+    steps = 0
+    xe = -1.0
+    for k in range(t_out.size):
+        while t < t_out[k]:
+            T, xe, st = temperature_from_u(nH, u, xe, table, params)
+            if st < 0:
+                return -1
+            net, xe, _ = net_cooling_at_T(nH, T, xe, table, params)
+            dt = t_out[k] - t
+            if net != 0.0:
+                dt = min(dt, step_fraction * u * rho / abs(net))
+            u, T, st = cool_isochoric(u, rho, dt, table, params)
+            if st < 0:
+                return -1
+            t = t_out[k] if dt == t_out[k] - t else t + dt
+            steps += 1
+            if steps > max_steps:
+                return -1
+        T, xe, st = temperature_from_u(nH, u, xe, table, params)
+        u_out[k] = u
+        T_out[k] = T
+    return steps

@@ -1,0 +1,264 @@
+"""The user-facing cooling model: Katz96 rates + a UV background at one redshift."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+
+from hydrotools.constants import M_PROTON, T_CMB0
+from hydrotools.cooling import cooling as _cool
+from hydrotools.cooling import equilibrium as _eq
+from hydrotools.cooling import evolve as _ev
+from hydrotools.cooling.rates import build_rate_table
+from hydrotools.cooling.uvb import NoUVB, UVBackground
+from hydrotools.errors import ConvergenceError, InputError
+from hydrotools.units import positive_finite, to_cgs
+
+#: Temperature range of the Katz96 rate table [log10 K]; the fits are not used outside it.
+LOG_T_MIN = 1.0
+LOG_T_MAX = 9.0
+#: Ikeuchi & Ostriker (1986) Compton coefficient used by Katz96 [erg s^-1 cm^-3 K^-1 per n_e]
+COMPTON_COEFF = 5.41e-36
+
+SPECIES = ("x_HI", "x_HII", "x_HeI", "x_HeII", "x_HeIII", "x_e")
+
+
+@dataclasses.dataclass(frozen=True)
+class CoolingModel:
+    """Primordial H+He cooling (Katz, Weinberg & Hernquist 1996) at one redshift.
+
+    Parameters
+    ----------
+    hydrogen_fraction : float
+        Hydrogen mass fraction X (0 < X <= 1); y = n_He/n_H = (1 - X)/(4X).
+    uvb : UVBackground
+        Source of the photo-ionisation and photo-heating rates.
+    redshift : float
+        Sets the UV background and the Compton term (CMB at T_CMB0 (1+z)).
+    log_T_step : float
+        Spacing [dex] of the rate table the kernels interpolate (linear in the rate, on
+        log10 T = 1..9). 1e-3 dex keeps interpolated rates within 2e-4 of the fits above 1e4 K.
+
+    Attributes
+    ----------
+    table : numpy.ndarray, shape (n_T, 17)
+        Rate table (see :mod:`hydrotools.cooling.rates`).
+    params : numpy.ndarray, shape (N_PARAMS,)
+        Parameter vector passed to the numba kernels with ``table``.
+
+    Notes
+    -----
+    Every method takes densities as hydrogen number density ``nH`` [cm^-3] (or, for
+    :meth:`evolve`, gas density ``rho`` [g cm^-3]), temperatures in K, specific energies in
+    erg g^-1; astropy Quantities are converted. Arrays broadcast against each other.
+    """
+
+    hydrogen_fraction: float = 0.76
+    uvb: UVBackground = dataclasses.field(default_factory=NoUVB)
+    redshift: float = 0.0
+    log_T_step: float = 1e-3
+    table: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
+    params: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        X = self.hydrogen_fraction
+        if not (math.isfinite(X) and 0.0 < X <= 1.0):
+            raise InputError(f"hydrogen_fraction must lie in (0, 1], got {X!r}")
+        if not (math.isfinite(self.redshift) and self.redshift >= 0.0):
+            raise InputError(f"redshift must be finite and >= 0, got {self.redshift!r}")
+        if not (1e-5 <= self.log_T_step <= 0.1):
+            raise InputError(f"log_T_step must lie in [1e-5, 0.1] dex, got {self.log_T_step!r}")
+        table = build_rate_table(LOG_T_MIN, LOG_T_MAX, self.log_T_step)
+        n_T = table.shape[0]
+        photo = self.uvb.rates(self.redshift).as_array()
+        zp1 = 1.0 + self.redshift
+        params = _eq.make_params(
+            LOG_T_MIN,
+            (LOG_T_MAX - LOG_T_MIN) / (n_T - 1),
+            n_T,
+            X,
+            photo,
+            COMPTON_COEFF * zp1**4,
+            T_CMB0 * zp1,
+        )
+        object.__setattr__(self, "table", table)
+        object.__setattr__(self, "params", params)
+
+    # -- helpers --------------------------------------------------------------------------
+    @property
+    def y(self) -> float:
+        """n_He / n_H = (1 - X) / (4 X)."""
+        return float(self.params[_eq.P_Y])
+
+    @property
+    def T_range(self) -> tuple[float, float]:
+        """Temperatures [K] covered by the rate table."""
+        return 10.0**LOG_T_MIN, 10.0**LOG_T_MAX
+
+    def with_redshift(self, redshift: float) -> CoolingModel:
+        """The same model at another redshift."""
+        return dataclasses.replace(self, redshift=redshift)
+
+    def _nH_T(self, nH: Any, T: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+        nH = positive_finite(nH, "cm^-3", "n_H")
+        T = positive_finite(T, "K", "T")
+        lo, hi = self.T_range
+        off = (T < lo * (1 - 1e-12)) | (T > hi * (1 + 1e-12))
+        if np.any(off):
+            bad = T.flat[int(np.argmax(off.ravel()))]
+            raise InputError(f"T = {bad!r} K lies off the cooling table ({lo:g} K to {hi:g} K)")
+        nH, T = np.broadcast_arrays(nH, T)
+        return np.ascontiguousarray(nH).ravel(), np.ascontiguousarray(T).ravel(), nH.shape
+
+    @staticmethod
+    def _raise_failures(ok: np.ndarray, what: str, *pairs: tuple[str, np.ndarray]) -> None:
+        if not np.all(ok):
+            k = int(np.argmin(ok))
+            where = ", ".join(f"{name} = {arr[k]!r}" for name, arr in pairs)
+            raise ConvergenceError(f"{what} did not converge at {where}")
+
+    # -- equilibrium and channels -------------------------------------------------------------
+    def equilibrium(self, nH: Any, T: Any) -> dict[str, np.ndarray]:
+        """Ionisation equilibrium (Katz96 eqs. 25-28).
+
+        Parameters
+        ----------
+        nH : array_like
+            Hydrogen number density [cm^-3].
+        T : array_like
+            Temperature [K], within :attr:`T_range`.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            ``x_HI, x_HII, x_HeI, x_HeII, x_HeIII, x_e`` (number densities over n_H) and
+            ``mu``, each of the broadcast shape of ``nH`` and ``T``.
+        """
+        n, t, shape = self._nH_T(nH, T)
+        out = np.empty((n.size, 6))
+        iters = np.empty(n.size, dtype=np.int64)
+        _eq.equilibrium_grid(n, t, self.table, self.params, out, iters)
+        self._raise_failures(iters >= 0, "the n_e iteration", ("n_H", n), ("T", t))
+        res = {name: out[:, j].reshape(shape) for j, name in enumerate(SPECIES)}
+        res["mu"] = (1.0 + 4.0 * self.y) / (1.0 + self.y + res["x_e"])
+        return res
+
+    def channels(self, nH: Any, T: Any) -> dict[str, np.ndarray]:
+        """Every cooling and heating channel [erg s^-1 cm^-3] with the abundances.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            The channels of :data:`hydrotools.cooling.cooling.CHANNEL_NAMES`, ``cooling``
+            (their cooling sum, with Compton where positive), ``heating`` (photo-heating and
+            Compton where negative), ``net_cooling`` (= cooling - heating), and the
+            abundances and ``mu`` of :meth:`equilibrium`.
+        """
+        n, t, shape = self._nH_T(nH, T)
+        abund = np.empty((n.size, 6))
+        chan = np.empty((n.size, _cool.N_CHANNELS))
+        iters = np.empty(n.size, dtype=np.int64)
+        _cool.channels_grid(n, t, self.table, self.params, abund, chan, iters)
+        self._raise_failures(iters >= 0, "the n_e iteration", ("n_H", n), ("T", t))
+        res = {name: chan[:, j].reshape(shape) for j, name in enumerate(_cool.CHANNEL_NAMES)}
+        nc = _cool.N_COOLING_CHANNELS
+        compton = chan[:, nc - 1]
+        cooling = chan[:, : nc - 1].sum(axis=1) + np.maximum(compton, 0.0)
+        heating = chan[:, nc:].sum(axis=1) + np.maximum(-compton, 0.0)
+        res["cooling"] = cooling.reshape(shape)
+        res["heating"] = heating.reshape(shape)
+        res["net_cooling"] = (cooling - heating).reshape(shape)
+        for j, name in enumerate(SPECIES):
+            res[name] = abund[:, j].reshape(shape)
+        res["mu"] = (1.0 + 4.0 * self.y) / (1.0 + self.y + res["x_e"])
+        return res
+
+    def net_cooling(self, nH: Any, T: Any) -> np.ndarray:
+        """Lambda_net = cooling - heating [erg s^-1 cm^-3] of equilibrium gas."""
+        n, t, shape = self._nH_T(nH, T)
+        out, xe = np.empty(n.size), np.empty(n.size)
+        iters = np.empty(n.size, dtype=np.int64)
+        _cool.net_cooling_T_grid(n, t, self.table, self.params, out, xe, iters)
+        self._raise_failures(iters >= 0, "the n_e iteration", ("n_H", n), ("T", t))
+        return out.reshape(shape)
+
+    # -- u <-> T ---------------------------------------------------------------------------------
+    def internal_energy(self, nH: Any, T: Any) -> np.ndarray:
+        """Specific internal energy u = k T / ((gamma-1) mu m_p) [erg g^-1] at equilibrium."""
+        mu = self.equilibrium(nH, T)["mu"]
+        T = np.broadcast_to(to_cgs(T, "K", "T"), mu.shape)
+        return _cool.U_PER_T * T / mu
+
+    def temperature(self, nH: Any, u: Any) -> np.ndarray:
+        """Temperature [K] of equilibrium gas with specific energy ``u`` [erg g^-1].
+
+        mu is iterated self-consistently with the abundances at each trial temperature.
+
+        Raises
+        ------
+        InputError
+            If the temperature would lie off the rate table.
+        """
+        n = positive_finite(nH, "cm^-3", "n_H")
+        e = positive_finite(u, "erg/g", "u")
+        n, e = (np.ascontiguousarray(a).ravel() for a in np.broadcast_arrays(n, e))
+        shape = np.broadcast_shapes(np.shape(nH), np.shape(u))
+        T, xe = np.empty(n.size), np.empty(n.size)
+        status = np.empty(n.size, dtype=np.int64)
+        _cool.temperature_grid(n, e, self.table, self.params, T, xe, status)
+        off = (status == 1) | (status == 2)
+        if np.any(off):
+            k = int(np.argmax(off))
+            lo, hi = self.T_range
+            raise InputError(
+                f"u = {e[k]!r} erg/g at n_H = {n[k]!r} cm^-3 maps to a temperature off the "
+                f"cooling table ({lo:g} K to {hi:g} K)"
+            )
+        self._raise_failures(status == 0, "the u -> T iteration", ("n_H", n), ("u", e))
+        return T.reshape(shape)
+
+    def cooling_time(self, nH: Any, T: Any) -> np.ndarray:
+        """Cooling time u / |du/dt| = u rho / |Lambda_net| [s] (inf where Lambda_net = 0)."""
+        n = positive_finite(nH, "cm^-3", "n_H")
+        u = self.internal_energy(nH, T)
+        rho = np.broadcast_to(n * M_PROTON / self.hydrogen_fraction, u.shape)
+        net = self.net_cooling(nH, T)
+        with np.errstate(divide="ignore", over="ignore"):
+            return u * rho / np.abs(net)
+
+    # -- isochoric evolution ------------------------------------------------------------------
+    def evolve(self, u: Any, rho: Any, dt: Any) -> tuple[np.ndarray, np.ndarray]:
+        """One implicit (backward Euler) isochoric cooling step of length ``dt``.
+
+        Parameters
+        ----------
+        u : array_like
+            Specific internal energy at the start [erg g^-1].
+        rho : array_like
+            Gas density [g cm^-3].
+        dt : array_like
+            Step [s], >= 0.
+
+        Returns
+        -------
+        (u_new, T_new) : tuple of numpy.ndarray
+            Energy [erg g^-1] and temperature [K] at the end of the step (see
+            :func:`hydrotools.cooling.evolve.cool_isochoric` for the floor and ceiling).
+        """
+        e = positive_finite(u, "erg/g", "u")
+        r = positive_finite(rho, "g/cm^3", "rho")
+        d = to_cgs(dt, "s", "dt")
+        if not np.all(np.isfinite(d) & (d >= 0)):
+            raise InputError(f"dt must be finite and >= 0; got {d.ravel()[0]!r} s")
+        e, r, d = (
+            np.ascontiguousarray(a, dtype=np.float64).ravel() for a in np.broadcast_arrays(e, r, d)
+        )
+        shape = np.broadcast_shapes(np.shape(u), np.shape(rho), np.shape(dt))
+        u_new, T_new = np.empty(e.size), np.empty(e.size)
+        status = np.empty(e.size, dtype=np.int64)
+        _ev.cool_isochoric_grid(e, r, d, self.table, self.params, u_new, T_new, status)
+        self._raise_failures(status >= 0, "the implicit cooling step", ("u", e), ("rho", r))
+        return u_new.reshape(shape), T_new.reshape(shape)

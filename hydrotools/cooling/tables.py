@@ -1,0 +1,254 @@
+"""Cooling tables as xarray datasets, and a fast numba lookup on them.
+
+A table has dims ``(redshift, n_H, T)`` with log-spaced coordinates in cm^-3 and K. Rates are
+normalised by n_H^2 (erg cm^3 s^-1) like the cooling curves people plot; multiply by n_H^2 to
+get erg s^-1 cm^-3.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numba
+import numpy as np
+import xarray as xr
+
+from hydrotools.constants import M_PROTON
+from hydrotools.cooling.cooling import CHANNEL_NAMES, U_PER_T
+from hydrotools.cooling.model import SPECIES, CoolingModel
+from hydrotools.cooling.uvb import UVBackground
+from hydrotools.errors import DataFileError, InputError
+
+_CHANNEL_LONG = {
+    "excitation_HI": "collisional excitation cooling of H0",
+    "excitation_HeII": "collisional excitation cooling of He+",
+    "ionisation_HI": "collisional ionisation cooling of H0",
+    "ionisation_HeI": "collisional ionisation cooling of He0",
+    "ionisation_HeII": "collisional ionisation cooling of He+",
+    "recombination_HII": "recombination cooling of H+",
+    "recombination_HeII": "recombination cooling of He+",
+    "recombination_HeIII": "recombination cooling of He++",
+    "dielectronic_HeII": "dielectronic recombination cooling of He+",
+    "free_free": "free-free (bremsstrahlung) cooling, all ions",
+    "compton": "Compton cooling off the CMB (negative: heating), T_CMB subtracted",
+    "photoheating_HI": "photo-heating of H0",
+    "photoheating_HeI": "photo-heating of He0",
+    "photoheating_HeII": "photo-heating of He+",
+}
+_SPECIES_LONG = {
+    "x_HI": "n_HI / n_H",
+    "x_HII": "n_HII / n_H",
+    "x_HeI": "n_HeI / n_H",
+    "x_HeII": "n_HeII / n_H",
+    "x_HeIII": "n_HeIII / n_H",
+    "x_e": "n_e / n_H",
+}
+RATES_REFERENCE = "Katz, Weinberg & Hernquist 1996, ApJS 105, 19, Tables 1-2, eqs. 25-28"
+
+
+def log_grid(lo: float, hi: float, step_dex: float, name: str, unit: str) -> np.ndarray:
+    """Log-spaced grid from ``lo`` to ``hi`` with spacing close to ``step_dex`` (ends included)."""
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo > 0 and hi > 0):
+        raise InputError(f"{name} grid ends must be finite and > 0, got {lo!r} and {hi!r} {unit}")
+    if not hi > lo:
+        raise InputError(f"{name} grid is empty or inverted: {lo!r} to {hi!r} {unit}")
+    if not step_dex > 0:
+        raise InputError(f"{name} grid step must be > 0 dex, got {step_dex!r}")
+    n = round(np.log10(hi / lo) / step_dex) + 1
+    return np.logspace(np.log10(lo), np.log10(hi), max(n, 2))
+
+
+def build_table(
+    hydrogen_fraction: float,
+    uvb: UVBackground,
+    redshifts: Sequence[float],
+    nH: np.ndarray,
+    T: np.ndarray,
+    log_T_step: float = 1e-3,
+    progress: Callable[[int], None] | None = None,
+) -> xr.Dataset:
+    """Equilibrium cooling on a ``(redshift, n_H, T)`` grid.
+
+    Parameters
+    ----------
+    hydrogen_fraction : float
+        X.
+    uvb : UVBackground
+        Photo-ionisation background.
+    redshifts : sequence of float
+        Redshifts (>= 0).
+    nH : numpy.ndarray, shape (n_nH,)
+        Hydrogen densities [cm^-3], increasing.
+    T : numpy.ndarray, shape (n_T,)
+        Temperatures [K], increasing, within 10 K to 1e9 K.
+    log_T_step : float
+        Rate-table spacing [dex] of :class:`CoolingModel`.
+    progress : callable, optional
+        Called with the number of grid points finished since the last call.
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables ``net_cooling``, ``cooling``, ``heating``, one per channel (all divided by
+        n_H^2, erg cm^3 s^-1), abundances ``x_*``, ``mu`` and ``cooling_time`` [s].
+    """
+    if len(redshifts) == 0:
+        raise InputError("no redshifts asked for")
+    for name, arr in (("n_H", nH), ("T", T)):
+        if arr.size == 0:
+            raise InputError(f"the {name} grid is empty")
+        if arr.size > 1 and np.any(np.diff(arr) <= 0):
+            raise InputError(f"the {name} grid must increase strictly")
+    base = CoolingModel(hydrogen_fraction, uvb, float(redshifts[0]), log_T_step)
+    names = [*CHANNEL_NAMES, "cooling", "heating", "net_cooling", *SPECIES, "mu", "cooling_time"]
+    shape = (len(redshifts), nH.size, T.size)
+    data = {name: np.empty(shape) for name in names}
+    rows_per_chunk = max(1, 20000 // T.size)
+    for iz, z in enumerate(redshifts):
+        model = base.with_redshift(float(z))
+        for start in range(0, nH.size, rows_per_chunk):
+            n = nH[start : start + rows_per_chunk, None]
+            res = model.channels(n, T[None, :])
+            sl = (iz, slice(start, start + n.shape[0]), slice(None))
+            for name in names[:-1]:
+                data[name][sl] = res[name]
+            rho = n * M_PROTON / hydrogen_fraction
+            u = U_PER_T * T[None, :] / res["mu"]
+            with np.errstate(divide="ignore", over="ignore"):
+                data["cooling_time"][sl] = u * rho / np.abs(res["net_cooling"])
+            if progress is not None:
+                progress(n.size * T.size)
+    n2 = (nH**2)[None, :, None]
+    for name in [*CHANNEL_NAMES, "cooling", "heating", "net_cooling"]:
+        data[name] /= n2
+    rate_units = "erg cm^3 s^-1"
+    variables = {}
+    for name in CHANNEL_NAMES:
+        variables[name] = (_CHANNEL_LONG[name] + " / n_H^2", rate_units)
+    variables["cooling"] = ("total cooling rate / n_H^2", rate_units)
+    variables["heating"] = ("total heating rate / n_H^2", rate_units)
+    variables["net_cooling"] = ("net cooling rate Lambda_net / n_H^2", rate_units)
+    for name in SPECIES:
+        variables[name] = (_SPECIES_LONG[name], "1")
+    variables["mu"] = ("mean molecular weight", "1")
+    variables["cooling_time"] = ("cooling time u / |du/dt|", "s")
+    dims = ("redshift", "n_H", "T")
+    ds = xr.Dataset(
+        {
+            name: (dims, data[name], {"long_name": long, "units": unit})
+            for name, (long, unit) in variables.items()
+        },
+        coords={
+            "redshift": (
+                "redshift",
+                np.asarray(redshifts, float),
+                {"long_name": "redshift", "units": "1"},
+            ),
+            "n_H": ("n_H", nH, {"long_name": "hydrogen number density", "units": "cm^-3"}),
+            "T": ("T", T, {"long_name": "temperature", "units": "K"}),
+        },
+    )
+    ds.attrs.update(
+        title="Primordial H+He equilibrium cooling table",
+        rates=RATES_REFERENCE,
+        uv_background=uvb.describe(),
+        uv_background_name=uvb.name,
+        hydrogen_fraction=hydrogen_fraction,
+        helium_fraction=1.0 - hydrogen_fraction,
+        compton="Ikeuchi & Ostriker 1986: 5.41e-36 n_e (T - T_CMB) (1+z)^4 erg s^-1 cm^-3",
+        rate_table_step_dex=log_T_step,
+    )
+    return ds
+
+
+# -- lookup -------------------------------------------------------------------------------------
+_TINY = 1e-300
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _bilinear(v, x0, inv_dx, y0, inv_dy, x, y):
+    sx = (x - x0) * inv_dx
+    sy = (y - y0) * inv_dy
+    i = min(max(int(sx), 0), v.shape[0] - 2)
+    j = min(max(int(sy), 0), v.shape[1] - 2)
+    wx = sx - i
+    wy = sy - j
+    return (1.0 - wx) * ((1.0 - wy) * v[i, j] + wy * v[i, j + 1]) + wx * (
+        (1.0 - wy) * v[i + 1, j] + wy * v[i + 1, j + 1]
+    )
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def lookup_net_cooling(log_cool, log_heat, lx0, inv_dx, ly0, inv_dy, nH, T, out):
+    """Lambda_net [erg s^-1 cm^-3] at (nH[k], T[k]) by bilinear interpolation in
+    (log10 n_H, log10 T) of log10(cooling / n_H^2) and log10(heating / n_H^2)."""
+    for k in numba.prange(nH.size):
+        x = np.log10(nH[k])
+        y = np.log10(T[k])
+        c = 10.0 ** _bilinear(log_cool, lx0, inv_dx, ly0, inv_dy, x, y)
+        h = 10.0 ** _bilinear(log_heat, lx0, inv_dx, ly0, inv_dy, x, y)
+        out[k] = nH[k] * nH[k] * (c - h)
+
+
+class CoolingTableLookup:
+    """Fast Lambda_net(n_H, T) from a cooling table at one redshift.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A table from :func:`build_table` (or ``hydrotools cooling table``); its ``n_H`` and
+        ``T`` coordinates must be uniformly log-spaced.
+    redshift : float
+        Must lie within the table's redshifts; between two of them the log rates are
+        interpolated linearly in redshift.
+
+    Notes
+    -----
+    Interpolating log10 of the cooling and heating rates (not the rates themselves) keeps the
+    error second order in the grid step times the log-slope of the curve: on the default
+    0.01 dex grid it stays below about 0.5% near the steep H edge at 1.2e4 K.
+    """
+
+    def __init__(self, ds: xr.Dataset, redshift: float):
+        for name in ("cooling", "heating", "n_H", "T", "redshift"):
+            if name not in ds.variables:
+                raise DataFileError(f"not a cooling table: variable {name!r} is missing")
+        zs = ds["redshift"].values
+        if not (zs.min() - 1e-12 <= redshift <= zs.max() + 1e-12):
+            raise InputError(
+                f"redshift {redshift!r} lies outside the table's redshifts "
+                f"({zs.min():g} to {zs.max():g})"
+            )
+        sel = {"redshift": redshift}
+        cool = ds["cooling"].interp(sel) if len(zs) > 1 else ds["cooling"].isel(redshift=0)
+        heat = ds["heating"].interp(sel) if len(zs) > 1 else ds["heating"].isel(redshift=0)
+        self.log_cool = np.ascontiguousarray(np.log10(np.maximum(cool.values, _TINY)))
+        self.log_heat = np.ascontiguousarray(np.log10(np.maximum(heat.values, _TINY)))
+        self.lx = self._uniform(np.log10(ds["n_H"].values), "n_H")
+        self.ly = self._uniform(np.log10(ds["T"].values), "T")
+        self.nH_range = (float(ds["n_H"].values[0]), float(ds["n_H"].values[-1]))
+        self.T_range = (float(ds["T"].values[0]), float(ds["T"].values[-1]))
+
+    @staticmethod
+    def _uniform(logs: np.ndarray, name: str) -> tuple[float, float]:
+        if logs.size < 2:
+            raise DataFileError(f"the table's {name} axis needs at least two points")
+        d = np.diff(logs)
+        if not np.allclose(d, d[0], rtol=1e-6, atol=0):
+            raise DataFileError(f"the table's {name} axis is not uniformly log-spaced")
+        return float(logs[0]), float(1.0 / d[0])
+
+    def net_cooling(self, nH: np.ndarray, T: np.ndarray) -> np.ndarray:
+        """Lambda_net [erg s^-1 cm^-3] at hydrogen density ``nH`` [cm^-3] and ``T`` [K]."""
+        n, t = (
+            np.ascontiguousarray(a, dtype=np.float64).ravel() for a in np.broadcast_arrays(nH, T)
+        )
+        for name, arr, (lo, hi) in (("n_H", n, self.nH_range), ("T", t, self.T_range)):
+            bad = ~((arr >= lo * (1 - 1e-12)) & (arr <= hi * (1 + 1e-12)))
+            if np.any(bad):
+                raise InputError(
+                    f"{name} = {arr[np.argmax(bad)]!r} lies off the table ({lo:g} to {hi:g})"
+                )
+        out = np.empty(n.size)
+        lookup_net_cooling(self.log_cool, self.log_heat, *self.lx, *self.ly, n, t, out)
+        return out.reshape(np.broadcast_shapes(np.shape(nH), np.shape(T)))

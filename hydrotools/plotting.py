@@ -1,0 +1,100 @@
+"""Matplotlib figures used by the CLI and the workflows (PNG, written atomically)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
+
+from hydrotools.cooling.cooling import CHANNEL_NAMES
+from hydrotools.io import atomic_path
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_cooling_curves(
+    table: xr.Dataset, selections: Sequence[tuple[float, float]], path: Path
+) -> Path:
+    """Cooling curves Lambda / n_H^2 against T from a cooling table.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A table from ``hydrotools cooling table``.
+    selections : sequence of (redshift, n_H)
+        Table points to draw (nearest table values are used); the first one also gets every
+        channel drawn in the left panel.
+    path : Path
+        PNG to write.
+    """
+    fig, (ax_ch, ax_all) = plt.subplots(1, 2, figsize=(13, 5.2), sharey=True)
+    T = table["T"].values
+    z0, n0 = selections[0]
+    first = table.sel(redshift=z0, n_H=n0, method="nearest")
+    colours = plt.cm.tab20(np.linspace(0, 1, 20))
+    for k, name in enumerate(CHANNEL_NAMES):
+        v = first[name].values
+        if np.nanmax(np.abs(v)) <= 0:
+            continue
+        style = "--" if name.startswith("photoheating") else "-"
+        ax_ch.loglog(
+            T, np.where(v > 0, v, np.nan), style, lw=1.2, color=colours[k % 20], label=name
+        )
+    ax_ch.loglog(T, first["cooling"].values, "k-", lw=2.2, label="total cooling")
+    if np.any(first["heating"].values > 0):
+        ax_ch.loglog(T, first["heating"].values, "k--", lw=2.2, label="total heating")
+    ax_ch.set_title(
+        f"channels at z = {float(first.redshift):g}, n_H = {float(first.n_H):.3g} cm$^{{-3}}$"
+    )
+    ax_ch.legend(fontsize=7, ncol=2, loc="lower right")
+    for z, n in selections:
+        sel = table.sel(redshift=z, n_H=n, method="nearest")
+        label = f"z = {float(sel.redshift):g}, n_H = {float(sel.n_H):.3g} cm$^{{-3}}$"
+        (line,) = ax_all.loglog(T, sel["cooling"].values, "-", lw=1.6, label=label)
+        heat = sel["heating"].values
+        if np.any(heat > 0):
+            ax_all.loglog(T, heat, "--", lw=1.2, color=line.get_color())
+    ax_all.set_title("total cooling (solid) and heating (dashed)")
+    ax_all.legend(fontsize=8, loc="lower right")
+    peak = float(np.nanmax(first["cooling"].values))
+    for ax in (ax_ch, ax_all):
+        ax.set_xlabel("T [K]")
+        ax.set_xlim(T[0], T[-1])
+        ax.set_ylim(peak * 1e-7, peak * 5)
+        ax.grid(True, which="major", alpha=0.3)
+    ax_ch.set_ylabel(r"$\Lambda / n_\mathrm{H}^2$ [erg cm$^3$ s$^{-1}$]")
+    fig.suptitle(
+        "Primordial cooling (Katz96 rates), UV background: "
+        + str(table.attrs.get("uv_background", "?")),
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_parcel(ds: xr.Dataset, path: Path) -> Path:
+    """Temperature against time of an isochoric parcel (``hydrotools cooling evolve``)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    t = ds["time"].values
+    ax.loglog(t[1:], ds["T"].values[1:], "-", lw=1.8)
+    ax.set_xlabel(f"time [{ds['time'].attrs['units']}]")
+    ax.set_ylabel("T [K]")
+    ax.set_title(
+        f"isochoric cooling, n_H = {float(ds['n_H']):.3g} cm$^{{-3}}$, "
+        f"z = {ds.attrs.get('redshift', 0):g}, UVB: {ds.attrs.get('uv_background', '?')}",
+        fontsize=9,
+    )
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
