@@ -13,7 +13,7 @@ table:
     T_step_dex: 0.01
     nH_min: 1e-8 cm^-3
     nH_max: 1e4 cm^-3
-    nH_step_dex: 0.25
+    nH_step_dex: 0.1
 
 evolve:
   nH: 0.1 cm^-3

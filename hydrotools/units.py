@@ -46,7 +46,7 @@ def positive_finite(value: Any, unit: str, name: str) -> np.ndarray:
     bad = ~(np.isfinite(arr) & (arr > 0))
     if np.any(bad):
         first = arr.flat[int(np.argmax(bad.ravel()))]
-        what = "an empty array" if arr.size == 0 else f"{first!r} {unit}"
+        what = "an empty array" if arr.size == 0 else f"{float(first)!r} {unit}"
         raise InputError(f"{name} must be finite and > 0; got {what}")
     if arr.size == 0:
         raise InputError(f"{name} is empty")

@@ -23,7 +23,7 @@ class GridConfig:
     T_step_dex: float = param(0.01, doc="temperature spacing [dex]", check=positive)
     nH_min: float = param(1e-8, unit="cm^-3", doc="lowest hydrogen density", check=positive)
     nH_max: float = param(1e4, unit="cm^-3", doc="highest hydrogen density", check=positive)
-    nH_step_dex: float = param(0.25, doc="hydrogen density spacing [dex]", check=positive)
+    nH_step_dex: float = param(0.1, doc="hydrogen density spacing [dex]", check=positive)
 
     def __post_init__(self) -> None:
         if not self.T_max > self.T_min:

@@ -109,7 +109,7 @@ class CoolingModel:
         off = (T < lo * (1 - 1e-12)) | (T > hi * (1 + 1e-12))
         if np.any(off):
             bad = T.flat[int(np.argmax(off.ravel()))]
-            raise InputError(f"T = {bad!r} K lies off the cooling table ({lo:g} K to {hi:g} K)")
+            raise InputError(f"T = {float(bad)!r} K lies off the cooling table ({lo:g} K to {hi:g} K)")
         nH, T = np.broadcast_arrays(nH, T)
         return np.ascontiguousarray(nH).ravel(), np.ascontiguousarray(T).ravel(), nH.shape
 
@@ -117,7 +117,7 @@ class CoolingModel:
     def _raise_failures(ok: np.ndarray, what: str, *pairs: tuple[str, np.ndarray]) -> None:
         if not np.all(ok):
             k = int(np.argmin(ok))
-            where = ", ".join(f"{name} = {arr[k]!r}" for name, arr in pairs)
+            where = ", ".join(f"{name} = {float(arr[k])!r}" for name, arr in pairs)
             raise ConvergenceError(f"{what} did not converge at {where}")
 
     # -- equilibrium and channels -------------------------------------------------------------
@@ -214,7 +214,7 @@ class CoolingModel:
             k = int(np.argmax(off))
             lo, hi = self.T_range
             raise InputError(
-                f"u = {e[k]!r} erg/g at n_H = {n[k]!r} cm^-3 maps to a temperature off the "
+                f"u = {float(e[k])!r} erg/g at n_H = {float(n[k])!r} cm^-3 maps to a temperature off the "
                 f"cooling table ({lo:g} K to {hi:g} K)"
             )
         self._raise_failures(status == 0, "the u -> T iteration", ("n_H", n), ("u", e))

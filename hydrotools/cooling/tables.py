@@ -247,7 +247,7 @@ class CoolingTableLookup:
             bad = ~((arr >= lo * (1 - 1e-12)) & (arr <= hi * (1 + 1e-12)))
             if np.any(bad):
                 raise InputError(
-                    f"{name} = {arr[np.argmax(bad)]!r} lies off the table ({lo:g} to {hi:g})"
+                    f"{name} = {float(arr[np.argmax(bad)])!r} lies off the table ({lo:g} to {hi:g})"
                 )
         out = np.empty(n.size)
         lookup_net_cooling(self.log_cool, self.log_heat, *self.lx, *self.ly, n, t, out)

@@ -1,0 +1,23 @@
+"""Shared fixtures."""
+
+import pytest
+
+from hydrotools.cooling import CoolingModel, uvb_from_name
+
+
+@pytest.fixture(scope="session")
+def cie() -> CoolingModel:
+    """Collisional ionisation equilibrium (no UV background), X = 0.76, z = 0."""
+    return CoolingModel(0.76, uvb_from_name("none"), 0.0)
+
+
+@pytest.fixture(scope="session")
+def katz96_z3() -> CoolingModel:
+    """Katz96 power-law UV background at z = 3."""
+    return CoolingModel(0.76, uvb_from_name("katz96"), 3.0)
+
+
+@pytest.fixture(scope="session")
+def treecool_z0() -> CoolingModel:
+    """GADGET-4's TREECOOL background at z = 0."""
+    return CoolingModel(0.76, uvb_from_name("treecool"), 0.0)
