@@ -194,11 +194,11 @@ def build(cls: type[T], data: Mapping[str, Any], path: str = "") -> T:
         else:
             continue
         for check in f.metadata.get("checks", ()):
-            items = value if isinstance(value, tuple) else (value,)
-            for item in items:
+            items = enumerate(value) if isinstance(value, tuple) else [(None, value)]
+            for i, item in items:
                 why = check(item)
                 if why:
-                    raise ConfigError(p, why)
+                    raise ConfigError(p if i is None else f"{p}[{i}]", why)
         kwargs[name] = value
     try:
         return cls(**kwargs)

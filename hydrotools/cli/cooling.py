@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import click
@@ -62,9 +63,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
     T = log_grid(g.T_min, g.T_max, g.T_step_dex, "T", "K")
     uv = uvb_from_name(cfg.uvb)
     total = len(cfg.table.redshifts) * nH.size * T.size
-    with click.progressbar(
-        length=total, label="cooling table", file=click.get_text_stream("stderr")
-    ) as bar:
+    with click.progressbar(length=total, label="cooling table", file=sys.stderr) as bar:
         ds = build_table(
             cfg.hydrogen_fraction,
             uv,

@@ -182,7 +182,7 @@ def temperature_from_u(nH, u, x_guess, table, params):
             return np.exp(c), rc[5], -1
         xe = rc[5]
         fc = c + np.log(1.0 + y + xe) - lnU
-        if fc == 0.0:
+        if abs(fc) <= 0.1 * T_RTOL:  # dG/dlnT >= 1: a residual this small pins ln T as well
             return np.exp(c), xe, 0
         if (fc > 0.0) != (fb > 0.0):
             a, fa = b, fb

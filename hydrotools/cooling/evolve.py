@@ -96,7 +96,7 @@ def cool_isochoric(u_old, rho, dt, table, params):
         fc, xe, it = _g(np.exp(c), nH, rho, u_old, dt, xe, table, params)
         if it < 0:
             return u_old, np.exp(c), -1
-        if fc == 0.0:
+        if abs(fc) <= 1e-15 * u_old:  # g is known to rounding only: stop at its noise level
             b = c
             break
         if (fc > 0.0) != (fb > 0.0):

@@ -109,7 +109,9 @@ class CoolingModel:
         off = (T < lo * (1 - 1e-12)) | (T > hi * (1 + 1e-12))
         if np.any(off):
             bad = T.flat[int(np.argmax(off.ravel()))]
-            raise InputError(f"T = {float(bad)!r} K lies off the cooling table ({lo:g} K to {hi:g} K)")
+            raise InputError(
+                f"T = {float(bad)!r} K lies off the cooling table ({lo:g} K to {hi:g} K)"
+            )
         nH, T = np.broadcast_arrays(nH, T)
         return np.ascontiguousarray(nH).ravel(), np.ascontiguousarray(T).ravel(), nH.shape
 
@@ -214,8 +216,8 @@ class CoolingModel:
             k = int(np.argmax(off))
             lo, hi = self.T_range
             raise InputError(
-                f"u = {float(e[k])!r} erg/g at n_H = {float(n[k])!r} cm^-3 maps to a temperature off the "
-                f"cooling table ({lo:g} K to {hi:g} K)"
+                f"u = {float(e[k])!r} erg/g at n_H = {float(n[k])!r} cm^-3 maps to a "
+                f"temperature off the cooling table ({lo:g} K to {hi:g} K)"
             )
         self._raise_failures(status == 0, "the u -> T iteration", ("n_H", n), ("u", e))
         return T.reshape(shape)

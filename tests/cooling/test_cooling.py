@@ -46,7 +46,7 @@ def test_free_free_dominates_hot_gas_with_sqrt_T_slope(cie):
 
 
 def test_uvb_photoheats_low_density_gas_to_about_1e4K(katz96_z3):
-    f = lambda lt: float(katz96_z3.net_cooling(1e-4, 10**lt))  # noqa: E731
+    f = lambda lt: float(katz96_z3.net_cooling(1e-4, 10**lt))
     assert f(3.0) < 0 < f(6.0)  # heated when cold, cooling when hot
     T_eq = 10 ** brentq(f, 3.0, 6.0, xtol=1e-10)
     assert 5e3 < T_eq < 8e4  # "of order 1e4 K"
@@ -143,7 +143,12 @@ def test_table_dataset_conventions(cie):
 
 @pytest.mark.parametrize(
     ("lo", "hi", "match"),
-    [(1e2, 1e1, "empty or inverted"), (1e1, 1e1, "empty or inverted"), (-1.0, 1e3, "> 0"), (np.nan, 1e3, "> 0")],
+    [
+        (1e2, 1e1, "empty or inverted"),
+        (1e1, 1e1, "empty or inverted"),
+        (-1.0, 1e3, "> 0"),
+        (np.nan, 1e3, "> 0"),
+    ],
 )
 def test_bad_grids(lo, hi, match):
     with pytest.raises(InputError, match=match):

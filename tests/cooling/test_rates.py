@@ -26,7 +26,9 @@ def rec(T):
 HAND = {
     "alpha_HII": lambda T: 8.4e-11 * T**-0.5 * rec(T),
     "alpha_HeII": lambda T: 1.5e-10 * T**-0.6353,
-    "alpha_d": lambda T: 1.9e-3 * T**-1.5 * math.exp(-470000.0 / T) * (1 + 0.3 * math.exp(-94000.0 / T)),
+    "alpha_d": lambda T: (
+        1.9e-3 * T**-1.5 * math.exp(-470000.0 / T) * (1 + 0.3 * math.exp(-94000.0 / T))
+    ),
     "alpha_HeIII": lambda T: 3.36e-10 * T**-0.5 * rec(T),
     "gamma_eHI": lambda T: 5.85e-11 * T**0.5 * math.exp(-157809.1 / T) * ci(T),
     "gamma_eHeI": lambda T: 2.38e-11 * T**0.5 * math.exp(-285335.4 / T) * ci(T),
@@ -39,13 +41,12 @@ HAND = {
     "recombination_HII": lambda T: 8.70e-27 * T**0.5 * rec(T),
     "recombination_HeII": lambda T: 1.55e-26 * T**0.3647,
     "recombination_HeIII": lambda T: 3.48e-26 * T**0.5 * rec(T),
-    "dielectronic_HeII": lambda T: 1.24e-13
-    * T**-1.5
-    * math.exp(-470000.0 / T)
-    * (1 + 0.3 * math.exp(-94000.0 / T)),
-    "free_free": lambda T: 1.42e-27
-    * (1.1 + 0.34 * math.exp(-((5.5 - math.log10(T)) ** 2) / 3.0))
-    * T**0.5,
+    "dielectronic_HeII": lambda T: (
+        1.24e-13 * T**-1.5 * math.exp(-470000.0 / T) * (1 + 0.3 * math.exp(-94000.0 / T))
+    ),
+    "free_free": lambda T: (
+        1.42e-27 * (1.1 + 0.34 * math.exp(-((5.5 - math.log10(T)) ** 2) / 3.0)) * T**0.5
+    ),
 }
 
 

@@ -29,8 +29,17 @@ def closed_form(J0, name):
     cs = CROSS_SECTIONS[name]
     nu0 = CROSS_SECTIONS["HI"].nu_T
     b, s = cs.beta, cs.s
-    gamma = 4 * math.pi * J0 * (nu0 / cs.nu_T) * cs.a_T / H_PLANCK * (b / (s + 1) + (1 - b) / (s + 2))
-    eps = 4 * math.pi * J0 * nu0 * cs.a_T * (b * (1 / s - 1 / (s + 1)) + (1 - b) * (1 / (s + 1) - 1 / (s + 2)))
+    gamma = (
+        4 * math.pi * J0 * (nu0 / cs.nu_T) * cs.a_T / H_PLANCK * (b / (s + 1) + (1 - b) / (s + 2))
+    )
+    eps = (
+        4
+        * math.pi
+        * J0
+        * nu0
+        * cs.a_T
+        * (b * (1 / s - 1 / (s + 1)) + (1 - b) * (1 / (s + 1) - 1 / (s + 2)))
+    )
     return gamma, eps
 
 
@@ -53,7 +62,16 @@ def test_generic_integrator_scales_with_the_spectrum():
 
 @pytest.mark.parametrize(
     ("z", "F"),
-    [(0.0, 1 / 27), (1.0, 8 / 27), (2.0, 1.0), (2.9, 1.0), (3.0, 1.0), (5.0, 4 / 6), (6.0, 0.0), (9.0, 0.0)],
+    [
+        (0.0, 1 / 27),
+        (1.0, 8 / 27),
+        (2.0, 1.0),
+        (2.9, 1.0),
+        (3.0, 1.0),
+        (5.0, 4 / 6),
+        (6.0, 0.0),
+        (9.0, 0.0),
+    ],
 )
 def test_katz96_redshift_dependence(z, F):
     assert Katz96UVB.F(z) == pytest.approx(F, rel=1e-14)

@@ -1,0 +1,5 @@
+"""``python -m hydrotools`` runs the CLI."""
+
+from hydrotools.cli import main
+
+main()

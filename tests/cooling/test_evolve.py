@@ -1,0 +1,88 @@
+"""Implicit isochoric cooling against a tight-tolerance integration of the same ODE."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from hydrotools.constants import M_PROTON, YEAR
+from hydrotools.cooling.cooling import net_cooling_at_T, temperature_from_u
+from hydrotools.cooling.parcel import evolve_parcel, output_times
+
+NH = 0.1
+RHO = NH * M_PROTON / 0.76
+
+
+def reference(model, T0, t_end, t_eval):
+    """du/dt = -Lambda_net(T(u))/rho by Radau at rtol 1e-10 (error << the 1e-3 under test)."""
+    u0 = float(model.internal_energy(NH, T0))
+
+    def rhs(t, u):  # the scalar kernels directly: the array API's checks cost 50x more
+        T, xe, _ = temperature_from_u(NH, u[0], -1.0, model.table, model.params)
+        return [-net_cooling_at_T(NH, T, xe, model.table, model.params)[0] / RHO]
+
+    sol = solve_ivp(rhs, (0, t_end), [u0], method="Radau", t_eval=t_eval, rtol=1e-10, atol=1.0)
+    assert sol.success
+    return model.temperature(NH, sol.y[0])
+
+
+@pytest.mark.parametrize("name", ["cie", "treecool_z0"])
+def test_matches_tight_integration_with_small_steps(name, request):
+    model = request.getfixturevalue(name)
+    t_end = 60e6 * YEAR  # from 1e6 K (t_cool ~ 25 Myr) through the H peak to ~1e4 K
+    ds = evolve_parcel(model, NH, 1e6, t_end, step_fraction=2e-4, n_output=40)
+    t = np.minimum(ds["time"].values * YEAR, t_end)
+    T_ref = reference(model, 1e6, t_end, t)
+    err = np.abs(ds["T"].values / T_ref - 1)
+    # backward Euler's global error is ~ step_fraction/2 per e-fold of u; 2e-4 of t_cool per
+    # step keeps it well under the 1e-3 the issue asks for
+    assert err.max() < 1e-3, err.max()
+    assert ds["T"].values[-1] < 2e4
+
+
+def test_first_order_convergence(cie):
+    """Fixed steps over a stretch where T falls from 1e6 K to ~4e5 K: error ~ dt^1."""
+    u0 = float(cie.internal_energy(NH, 1e6))
+    t_end = 2e5 * YEAR
+    T_ref = reference(cie, 1e6, t_end, [t_end])[0]
+    errs = []
+    ns = [25, 50, 100, 200, 400]
+    for n in ns:
+        u = u0
+        for _ in range(n):
+            u, T = cie.evolve(u, RHO, t_end / n)
+        errs.append(abs(float(T) / T_ref - 1))
+    order = -np.polyfit(np.log(ns), np.log(errs), 1)[0]
+    assert order == pytest.approx(1.0, abs=0.1), (errs, order)
+
+
+def test_huge_steps_land_on_the_equilibrium_temperature(treecool_z0):
+    nH = 1e-3
+    rho = nH * M_PROTON / 0.76
+    T_eq = 10 ** brentq(lambda lt: float(treecool_z0.net_cooling(nH, 10**lt)), 3.0, 6.0, xtol=1e-12)
+    t_cool = float(treecool_z0.cooling_time(nH, 1e6))
+    for T0 in (1e7, 1e6, 3e4, 100.0, 12.0):  # from above (cooling) and below (heating)
+        u0 = float(treecool_z0.internal_energy(nH, T0))
+        u, T = treecool_z0.evolve(u0, rho, 1e8 * t_cool)
+        assert float(T) == pytest.approx(T_eq, rel=1e-5), T0
+        assert u > 0
+
+
+def test_stable_and_positive_without_uvb(cie):
+    u0 = cie.internal_energy(NH, np.logspace(1.5, 8.5, 50))
+    for dt in (1e10, 1e15, 1e20):
+        u, T = cie.evolve(u0, RHO, dt)
+        assert np.all(u > 0) and np.all(np.isfinite(u))
+        assert np.all(T >= 10.0) and np.all(T <= 10**8.5 * (1 + 1e-9))
+        assert np.all(u <= u0 * (1 + 1e-12))  # no UV: cooling only
+
+
+def test_zero_step_changes_nothing(cie):
+    u0 = cie.internal_energy(NH, [1e4, 1e6])
+    u, _ = cie.evolve(u0, RHO, 0.0)
+    np.testing.assert_array_equal(u, u0)
+
+
+def test_output_times():
+    t = output_times(10.0, 5)
+    assert t[0] == 0 and t[-1] == pytest.approx(10.0) and np.all(np.diff(t) > 0)

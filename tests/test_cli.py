@@ -1,0 +1,194 @@
+"""The CLI as a user drives it: help everywhere, outputs, and clean failures (exit 2)."""
+
+import json
+import subprocess
+import sys
+
+import click
+import pytest
+from click.testing import CliRunner
+
+from hydrotools import __version__
+from hydrotools.cli import main
+from hydrotools.io import open_dataset
+
+SMALL = ["--set", "table.grid.nH_step_dex=2", "--set", "table.grid.T_step_dex=0.1"]
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def commands(group, prefix=()):
+    for name, cmd in group.commands.items():
+        yield (*prefix, name)
+        if isinstance(cmd, click.Group):
+            yield from commands(cmd, (*prefix, name))
+
+
+@pytest.mark.parametrize("path", [(), *commands(main)])
+def test_help_everywhere(path):
+    r = run(*path, "--help")
+    assert r.exit_code == 0 and "Usage:" in r.output
+
+
+def test_version():
+    r = run("--version")
+    assert r.exit_code == 0 and __version__ in r.output
+
+
+def test_console_script_is_installed():
+    r = subprocess.run(
+        [sys.executable, "-m", "hydrotools", "--version"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert r.returncode == 0 and __version__ in r.stdout
+
+
+def test_table_then_plot(tmp_path):
+    out = tmp_path / "deep" / "t.nc"
+    r = run(
+        "cooling",
+        "table",
+        *SMALL,
+        "--uvb",
+        "katz96",
+        "--redshift",
+        "0",
+        "--redshift",
+        "3",
+        "-o",
+        out,
+    )
+    assert r.exit_code == 0, r.output
+    ds = open_dataset(out)
+    assert ds["net_cooling"].dims == ("redshift", "n_H", "T")
+    assert list(ds["redshift"].values) == [0.0, 3.0]
+    assert ds.attrs["uv_background_name"] == "katz96"
+    assert json.loads(ds.attrs["parameters"])["uvb"] == "katz96"
+    png = tmp_path / "curve.png"
+    r = run("cooling", "plot", out, "--nH", "1e-4", "--nH", "1", "-o", png)
+    assert r.exit_code == 0, r.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_refuses_to_overwrite(tmp_path):
+    out = tmp_path / "t.nc"
+    out.write_text("precious")
+    r = run("cooling", "table", *SMALL, "-o", out)
+    assert r.exit_code == 2 and "--force" in r.output
+    assert out.read_text() == "precious"
+    r = run("cooling", "table", *SMALL, "-o", out, "--force")
+    assert r.exit_code == 0 and open_dataset(out)["T"].size == 81
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--set", "table.grid.colour=1"], "table.grid.colour: unknown key"),
+        (["--set", "table.grid.T_max=1e10 K"], "10 K to 1e9 K"),
+        (["--set", "table.grid.T_min=nan"], "table.grid.T_min: must be finite"),
+        (["--set", "table.grid.nH_min=-1"], "table.grid.nH_min: must be > 0"),
+        (["--set", "table.grid.nH_min=1 K"], "do not convert to cm^-3"),
+        (["--uvb", "hm12"], "unknown UV background 'hm12'"),
+        (["--uvb", "missing/TREECOOL"], "does not exist"),
+        (["--redshift", "-2"], "table.redshifts[0]: must be >= 0"),
+    ],
+)
+def test_bad_table_input_exits_2_and_writes_nothing(tmp_path, args, message):
+    out = tmp_path / "t.nc"
+    r = run("cooling", "table", *SMALL, *args, "-o", out)
+    assert r.exit_code == 2, r.output
+    assert message in r.output
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_treecool_file(tmp_path):
+    bad = tmp_path / "TREECOOL"
+    bad.write_text("0.0 1 2 3\n")
+    r = run("cooling", "rate", "--T", "1e4", "--nH", "1", "--uvb", bad)
+    assert r.exit_code == 2 and "has 4 columns" in r.output
+
+
+def test_missing_config_file(tmp_path):
+    r = run("cooling", "table", "--config", tmp_path / "nope.yaml", "-o", tmp_path / "t.nc")
+    assert r.exit_code == 2 and "does not exist" in r.output
+
+
+def test_rate_text_and_json():
+    r = run("cooling", "rate", "--T", "1e5 K", "--nH", "0.1")
+    assert r.exit_code == 0 and "free_free" in r.output and "x_HII" in r.output
+    r = run(
+        "cooling",
+        "rate",
+        "--T",
+        "2e4",
+        "--nH",
+        "1e-4",
+        "--redshift",
+        "3",
+        "--uvb",
+        "katz96",
+        "--json",
+    )
+    data = json.loads(r.output)
+    assert data["T"] == {"value": 2e4, "units": "K"}
+    assert data["rates"]["photoheating_HI"] > 0
+    assert data["rates"]["net_cooling"] == pytest.approx(
+        data["rates"]["cooling"] - data["rates"]["heating"], rel=1e-12
+    )
+    assert sum(data["abundances"][k] for k in ("x_HI", "x_HII")) == pytest.approx(1, rel=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("T", "nH", "message"),
+    [
+        ("nan", "1", "--T: must be finite"),
+        ("1e4", "-1", "n_H must be finite and > 0"),
+        ("1e4", "0", "n_H must be finite and > 0"),
+        ("5", "1", "off the cooling table"),
+        ("1e4 km", "1", "do not convert to K"),
+    ],
+)
+def test_rate_bad_values(T, nH, message):
+    r = run("cooling", "rate", "--T", T, "--nH", nH)
+    assert r.exit_code == 2 and message in r.output
+
+
+def test_evolve(tmp_path):
+    out, png = tmp_path / "e.nc", tmp_path / "e.png"
+    r = run(
+        "cooling",
+        "evolve",
+        "--nH",
+        "0.1",
+        "--T0",
+        "1e6",
+        "--t-end",
+        "1e9yr",
+        "--uvb",
+        "treecool",
+        "-o",
+        out,
+        "--plot",
+        png,
+    )
+    assert r.exit_code == 0, r.output
+    ds = open_dataset(out)
+    assert ds["T"].attrs["units"] == "K" and ds["time"].attrs["units"] == "yr"
+    assert ds["time"].values[-1] == pytest.approx(1e9)
+    assert ds["T"].values[0] == pytest.approx(1e6) and 5e3 < ds["T"].values[-1] < 2e4
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_evolve_bad_time(tmp_path):
+    r = run("cooling", "evolve", "--t-end", "-1 Gyr", "-o", tmp_path / "e.nc")
+    assert r.exit_code == 2 and "evolve.t_end: must be > 0" in r.output
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plot_of_a_missing_table(tmp_path):
+    r = run("cooling", "plot", tmp_path / "none.nc", "-o", tmp_path / "c.png")
+    assert r.exit_code == 2 and "does not exist" in r.output
