@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 
 ## run: the default pipeline on the shipped configs, writing results/
 run: $(STAMP)
-	$(BIN)/snakemake --snakefile workflows/Snakefile --configfile $(CONFIG) --cores $(CORES)
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/snakemake --snakefile workflows/Snakefile --configfile $(CONFIG) --cores $(CORES)
 
 ## test: lint, format check and the test suite (slow physics runs excluded)
 test: $(STAMP)

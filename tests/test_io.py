@@ -28,6 +28,16 @@ def test_round_trip_with_provenance(tmp_path):
     assert "created" in back.attrs and back.attrs["command"] == "test"
 
 
+def test_written_files_get_the_usual_permissions(tmp_path):
+    import os
+    import stat
+
+    p = write_dataset(ds(), tmp_path / "a.nc", parameters={})
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~mask
+
+
 def test_refuses_to_overwrite_without_force(tmp_path):
     p = tmp_path / "a.nc"
     write_dataset(ds(), p, parameters={})

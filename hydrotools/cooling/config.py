@@ -65,7 +65,9 @@ class EvolveConfig:
     step_fraction: float = param(
         0.01, doc="largest step as a fraction of the cooling time", check=positive
     )
-    n_output: int = param(200, doc="number of output times (log-spaced)", check=positive)
+    n_output: int = param(
+        200, doc="number of output times (half log-, half evenly spaced)", check=positive
+    )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,10 +12,14 @@ from hydrotools.errors import ConvergenceError, InputError
 
 
 def output_times(t_end: float, n_output: int) -> np.ndarray:
-    """``0`` followed by ``n_output - 1`` log-spaced times from ``1e-6 t_end`` to ``t_end``."""
-    if n_output < 2:
-        return np.array([0.0, t_end])
-    return np.concatenate([[0.0], np.logspace(np.log10(t_end) - 6, np.log10(t_end), n_output - 1)])
+    """About ``n_output`` times from 0 to ``t_end``: half log-spaced from ``1e-6 t_end`` (the
+    early evolution), half evenly spaced (so a late, sudden drop is resolved too)."""
+    n = max(n_output, 4)
+    log = np.logspace(np.log10(t_end) - 6, np.log10(t_end), n - n // 2)
+    lin = np.linspace(0.0, t_end, n // 2 + 1)
+    t = np.unique(np.concatenate([lin, log[:-1]]))
+    keep = np.concatenate([[True], np.diff(t) > 1e-9 * t_end])
+    return t[keep]
 
 
 def evolve_parcel(

@@ -191,6 +191,8 @@ class TreecoolUVB(UVBackground):
 
     Parameters
     ----------
+    label : str, optional
+        How :meth:`describe` names the table (default: its path).
     path : str or Path
         Whitespace-separated text, 7 columns: log10(1+z), Gamma_HI, Gamma_HeI, Gamma_HeII
         [s^-1], eps_HI, eps_HeI, eps_HeII [erg s^-1]; strictly increasing redshift.
@@ -203,8 +205,9 @@ class TreecoolUVB(UVBackground):
 
     name = "treecool"
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, label: str | None = None):
         self.path = Path(path)
+        self.label = label or str(self.path)
         self.table = read_treecool(self.path)
 
     def rates(self, redshift: float) -> PhotoRates:
@@ -223,7 +226,7 @@ class TreecoolUVB(UVBackground):
 
     def describe(self) -> str:
         """One line for dataset attributes."""
-        return f"treecool ({self.path})"
+        return f"treecool ({self.label})"
 
 
 def read_treecool(path: Path) -> np.ndarray:
@@ -279,7 +282,9 @@ def uvb_from_name(name: str) -> UVBackground:
     if name == "katz96":
         return Katz96UVB()
     if name == "treecool":
-        return TreecoolUVB(packaged_treecool())
+        return TreecoolUVB(
+            packaged_treecool(), "GADGET-4's example TREECOOL, shipped with hydrotools"
+        )
     path = Path(name)
     if path.suffix or path.parent != Path(".") or path.exists():
         return TreecoolUVB(path)

@@ -1,0 +1,7 @@
+# The default pipeline of `make run` (sized for a laptop: about a minute on 2 cores).
+results: results
+cooling:
+  config: configs/cooling.yaml
+  redshifts: [0.0, 3.0, 6.0]
+  uvb: [none, treecool]
+  plot_nH: [1.0e-4, 1.0]
