@@ -37,6 +37,7 @@ from hydrotools.cooling.equilibrium import (
     P_Y,
     rate,
     solve_equilibrium,
+    solve_equilibrium_at,
     table_index,
 )
 from hydrotools.cooling.rates import (
@@ -52,7 +53,7 @@ from hydrotools.cooling.rates import (
     C_REC_HII,
 )
 
-_JIT = {"cache": True, "nogil": True}
+_JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 
 #: Names of the channels returned by :func:`channels`, in order [erg s^-1 cm^-3].
 CHANNEL_NAMES: tuple[str, ...] = (
@@ -81,13 +82,13 @@ MAX_ITER_T = 100
 
 
 @numba.njit(inline="always", **_JIT)
-def channels(nH, T, xHI, xHII, xHeI, xHeII, xHeIII, xe, table, params):
+def channels(nH, T, i, w, xHI, xHII, xHeI, xHeII, xHeIII, xe, table, params):
     """Every channel of Katz96 Table 1 plus Compton and photo-heating [erg s^-1 cm^-3].
 
-    Returns a tuple in the order of :data:`CHANNEL_NAMES`; the ``x_*`` are number densities
-    over n_H from :func:`~hydrotools.cooling.equilibrium.solve_equilibrium`.
+    ``i, w`` locate T in the rate table (:func:`table_index`). Returns a tuple in the order of
+    :data:`CHANNEL_NAMES`; the ``x_*`` are number densities over n_H from
+    :func:`~hydrotools.cooling.equilibrium.solve_equilibrium`.
     """
-    i, w = table_index(T, params)
     n2 = nH * nH * xe  # n_e n_H
     return (
         rate(table, i, w, C_EXC_HI) * n2 * xHI,
@@ -113,8 +114,9 @@ def net_cooling_at_T(nH, T, x_guess, table, params):
 
     Returns ``(Lambda_net, x_e, n_iter)``; ``n_iter < 0`` flags a failed equilibrium solve.
     """
-    r = solve_equilibrium(nH, T, x_guess, table, params)
-    c = channels(nH, T, r[0], r[1], r[2], r[3], r[4], r[5], table, params)
+    i, w = table_index(T, params)
+    r = solve_equilibrium_at(nH, i, w, x_guess, table, params)
+    c = channels(nH, T, i, w, r[0], r[1], r[2], r[3], r[4], r[5], table, params)
     net = 0.0
     for k in range(N_COOLING_CHANNELS):
         net += c[k]
@@ -198,11 +200,12 @@ def temperature_from_u(nH, u, x_guess, table, params):
 def channels_grid(nH, T, table, params, abund, chan, iters):
     """Abundances (n, 6) and channels (n, N_CHANNELS) for pairs (nH[k], T[k]), in parallel."""
     for k in numba.prange(nH.size):
-        r = solve_equilibrium(nH[k], T[k], -1.0, table, params)
+        i, w = table_index(T[k], params)
+        r = solve_equilibrium_at(nH[k], i, w, -1.0, table, params)
         abund[k, 0], abund[k, 1], abund[k, 2] = r[0], r[1], r[2]
         abund[k, 3], abund[k, 4], abund[k, 5] = r[3], r[4], r[5]
         iters[k] = r[6]
-        c = channels(nH[k], T[k], r[0], r[1], r[2], r[3], r[4], r[5], table, params)
+        c = channels(nH[k], T[k], i, w, r[0], r[1], r[2], r[3], r[4], r[5], table, params)
         for j in range(N_CHANNELS):
             chan[k, j] = c[j]
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from hydrotools.cooling.rates import A_D, A_HEII, A_HEIII, A_HII, G_EHEI, G_EHEII, G_EHI
 
-_JIT = {"cache": True, "nogil": True}
+_JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 
 # -- parameter vector layout ------------------------------------------------------------------
 (
@@ -119,49 +119,31 @@ def _ionisation(x, aH, gH, pH, bHe, dHe, gHe0, pHe0, gHep, pHep, y):
     The photo terms enter as ``p = Gamma_gamma / n_H`` so that ``Gamma_gamma / n_e = p / x``;
     numerators and denominators are multiplied by x (and x^2 for helium) to stay finite.
     """
-    DH = (aH + gH) * x + pH
-    xHI = aH * x / DH
-    xHII = (gH * x + pH) / DH
-    dxHII = -aH * pH / (DH * DH)
+    iDH = 1.0 / ((aH + gH) * x + pH)
+    xHI = aH * x * iDH
+    xHII = (gH * x + pH) * iDH
+    dxHII = -aH * pH * iDH * iDH
     A = gHe0 * x + pHe0  # (ionisation rate of He0 per electron) * x
     C = gHep * x + pHep  # (ionisation rate of He+ per electron) * x
     bd = bHe * dHe
-    E = bd * x * x + A * dHe * x + A * C
-    xHeI = y * bd * x * x / E
-    xHeII = y * A * dHe * x / E
-    xHeIII = y * A * C / E
-    num = A * dHe * x + 2.0 * A * C
-    dnum = gHe0 * dHe * x + A * dHe + 2.0 * (gHe0 * C + A * gHep)
-    dE = 2.0 * bd * x + gHe0 * dHe * x + A * dHe + gHe0 * C + A * gHep
-    dHe_dx = y * (dnum * E - num * dE) / (E * E)
+    Ad = A * dHe
+    AC = A * C
+    iE = 1.0 / (bd * x * x + Ad * x + AC)
+    yiE = y * iE
+    xHeI = yiE * bd * x * x
+    xHeII = yiE * Ad * x
+    xHeIII = yiE * AC
+    num = Ad * x + 2.0 * AC
+    dnum = gHe0 * dHe * x + Ad + 2.0 * (gHe0 * C + A * gHep)
+    dE = 2.0 * bd * x + gHe0 * dHe * x + Ad + gHe0 * C + A * gHep
+    dHe_dx = yiE * (dnum - num * dE * iE)
     N = xHII + xHeII + 2.0 * xHeIII
     return xHI, xHII, xHeI, xHeII, xHeIII, N, dxHII + dHe_dx
 
 
-@numba.njit(**_JIT)
-def solve_equilibrium(nH, T, x_guess, table, params):
-    """Equilibrium abundances of gas at hydrogen density ``nH`` [cm^-3] and ``T`` [K].
-
-    Parameters
-    ----------
-    nH : float
-        Hydrogen number density [cm^-3], > 0.
-    T : float
-        Temperature [K], inside the rate table.
-    x_guess : float
-        Starting x_e = n_e/n_H; any value <= 0 starts from N(1 + 2y), a lower bound on the
-        root. A nearby guess (the previous point's answer) saves iterations.
-    table, params : numpy.ndarray
-        Rate table and parameter vector.
-
-    Returns
-    -------
-    tuple of float and int
-        ``(x_HI, x_HII, x_HeI, x_HeII, x_HeIII, x_e, n_iter)``: number densities over n_H, and
-        the Newton iterations used (``-1`` if ``MAX_ITER`` was reached without convergence).
-        ``x_e`` is recomputed from the returned ions, so the electron closure holds to rounding.
-    """
-    i, w = table_index(T, params)
+@numba.njit(inline="always", **_JIT)
+def solve_equilibrium_at(nH, i, w, x_guess, table, params):
+    """:func:`solve_equilibrium` with the rate-table row ``i`` and weight ``w`` of T given."""
     aH = rate(table, i, w, A_HII)
     gH = rate(table, i, w, G_EHI)
     bHe = rate(table, i, w, A_HEII) + rate(table, i, w, A_D)
@@ -196,6 +178,33 @@ def solve_equilibrium(nH, T, x_guess, table, params):
             return r[0], r[1], r[2], r[3], r[4], r[5], it
         x = max(x_new, _X_FLOOR)
     return r[0], r[1], r[2], r[3], r[4], r[5], -1
+
+
+@numba.njit(**_JIT)
+def solve_equilibrium(nH, T, x_guess, table, params):
+    """Equilibrium abundances of gas at hydrogen density ``nH`` [cm^-3] and ``T`` [K].
+
+    Parameters
+    ----------
+    nH : float
+        Hydrogen number density [cm^-3], > 0.
+    T : float
+        Temperature [K], inside the rate table.
+    x_guess : float
+        Starting x_e = n_e/n_H; any value <= 0 starts from N(1 + 2y), a lower bound on the
+        root. A nearby guess (the previous point's answer) saves iterations.
+    table, params : numpy.ndarray
+        Rate table and parameter vector.
+
+    Returns
+    -------
+    tuple of float and int
+        ``(x_HI, x_HII, x_HeI, x_HeII, x_HeIII, x_e, n_iter)``: number densities over n_H, and
+        the Newton iterations used (``-1`` if ``MAX_ITER`` was reached without convergence).
+        ``x_e`` is recomputed from the returned ions, so the electron closure holds to rounding.
+    """
+    i, w = table_index(T, params)
+    return solve_equilibrium_at(nH, i, w, x_guess, table, params)
 
 
 @numba.njit(parallel=True, **_JIT)

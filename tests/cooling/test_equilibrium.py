@@ -56,8 +56,9 @@ def test_element_totals_sum_to_rounding(treecool_z0):
     T = np.logspace(1, 9, 801)
     eq = treecool_z0.equilibrium(1e-3, T)
     y = treecool_z0.y
-    np.testing.assert_allclose(eq["x_HI"] + eq["x_HII"], 1.0, rtol=4e-16, atol=0)
-    np.testing.assert_allclose(eq["x_HeI"] + eq["x_HeII"] + eq["x_HeIII"], y, rtol=6e-16, atol=0)
+    # each fraction is a product with one shared reciprocal: the sums are exact to a few ulp
+    np.testing.assert_allclose(eq["x_HI"] + eq["x_HII"], 1.0, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(eq["x_HeI"] + eq["x_HeII"] + eq["x_HeIII"], y, rtol=1.5e-15, atol=0)
     assert y == pytest.approx(0.078947368, rel=1e-8)  # REFERENCES.md: (1-X)/(4X)
 
 
