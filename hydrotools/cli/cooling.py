@@ -23,7 +23,6 @@ from hydrotools.cooling.config import CoolingConfig
 from hydrotools.cooling.parcel import evolve_parcel
 from hydrotools.cooling.tables import build_table, log_grid
 from hydrotools.io import open_dataset, write_dataset
-from hydrotools.plotting import plot_cooling_curves, plot_parcel
 
 UVB_HELP = "UV background: none, katz96, treecool (GADGET-4's table, shipped) or a TREECOOL path."
 
@@ -165,6 +164,8 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
         f"in {ev.t_end:.4g} yr ({ds.attrs['steps']} steps)"
     )
     if plot_path is not None:
+        from hydrotools.plotting import plot_parcel  # matplotlib only when plotting
+
         plot_parcel(ds, plot_path)
         click.echo(f"wrote {plot_path}")
 
@@ -195,5 +196,7 @@ def plot_cmd(table_path, nH, redshifts, output, force):
         float(z) for z in np.atleast_1d(ds["redshift"].values)
     ]
     selections = [(z, n) for n in nHs for z in zs]
+    from hydrotools.plotting import plot_cooling_curves  # matplotlib only when plotting
+
     plot_cooling_curves(ds, selections, output)
     click.echo(f"wrote {output}")

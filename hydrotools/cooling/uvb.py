@@ -25,7 +25,6 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy import integrate
 
 from hydrotools.constants import H_PLANCK
 from hydrotools.errors import DataFileError, InputError
@@ -94,6 +93,8 @@ def photo_rates_from_spectrum(J_nu: Callable[[np.ndarray], np.ndarray]) -> Photo
         nu^-3 or faster, so the neglected tail is below 1e-14 of the total for any spectrum no
         harder than 1/nu) with relative tolerance 1e-12.
     """
+    from scipy import integrate  # imported here: only the Katz96 background needs it
+
     out = {}
     for name in SPECIES:
         cs = CROSS_SECTIONS[name]
