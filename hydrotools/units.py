@@ -51,3 +51,13 @@ def positive_finite(value: Any, unit: str, name: str) -> np.ndarray:
     if arr.size == 0:
         raise InputError(f"{name} is empty")
     return arr
+
+
+def flat_broadcast(*arrays: np.ndarray) -> tuple[list[np.ndarray], tuple[int, ...]]:
+    """Broadcast arrays together; return contiguous, writable 1-D float64 copies and the shape.
+
+    numba kernels take 1-D arrays; the shape restores the caller's layout afterwards.
+    """
+    shape = np.broadcast_shapes(*(np.shape(a) for a in arrays))
+    flat = [np.array(np.broadcast_to(a, shape), dtype=np.float64).ravel() for a in arrays]
+    return flat, shape

@@ -66,7 +66,9 @@ class EvolveConfig:
         0.01, doc="largest step as a fraction of the cooling time", check=positive
     )
     n_output: int = param(
-        200, doc="number of output times (half log-, half evenly spaced)", check=positive
+        200,
+        doc="number of log-spaced output times (more are added where T changes fast)",
+        check=positive,
     )
 
 

@@ -123,36 +123,50 @@ def cool_isochoric_grid(u_old, rho, dt, table, params, u_new, T_new, status):
 
 
 @numba.njit(**_JIT)
-def cool_parcel(u0, rho, t_out, step_fraction, max_steps, table, params, u_out, T_out):
-    """Integrate a parcel at fixed density to the times ``t_out`` [s] (increasing, >= 0).
+def cool_parcel(u0, rho, t_out, step_fraction, max_steps, dlnT_record, table, params, rec):
+    """Integrate a parcel at fixed density through the times ``t_out`` [s] (increasing, > 0).
 
     Each backward-Euler step is at most ``step_fraction`` times the current cooling time
-    u rho / |Lambda_net| and never passes the next output time. Fills ``u_out`` [erg g^-1]
-    and ``T_out`` [K]; returns the number of steps taken, or -1 if ``max_steps`` was reached
-    or a step failed.
+    u rho / |Lambda_net| and never passes the next output time. The state is recorded at
+    t = 0, at every ``t_out`` and, in between, whenever ln T has moved by more than
+    ``dlnT_record`` since the last record (so a sudden drop is sampled however the output times
+    fall). ``rec`` (shape (capacity, 3): t [s], u [erg g^-1], T [K]) receives the records;
+    event records stop when only room for the scheduled ones is left.
+
+    Returns
+    -------
+    (n_records, n_steps) : tuple of int
+        ``n_steps = -1`` if ``max_steps`` was reached or a step failed.
     """
     nH = params[P_X] * rho / M_PROTON
     u = u0
     t = 0.0
     steps = 0
-    xe = -1.0
+    T, xe, st = temperature_from_u(nH, u, -1.0, table, params)
+    if st < 0:
+        return 0, -1
+    rec[0, 0], rec[0, 1], rec[0, 2] = t, u, T
+    n = 1
+    lnT_last = np.log(T)
     for k in range(t_out.size):
         while t < t_out[k]:
-            T, xe, st = temperature_from_u(nH, u, xe, table, params)
-            if st < 0:
-                return -1
             net, xe, _ = net_cooling_at_T(nH, T, xe, table, params)
             dt = t_out[k] - t
             if net != 0.0:
                 dt = min(dt, step_fraction * u * rho / abs(net))
             u, T, st = cool_isochoric(u, rho, dt, table, params)
             if st < 0:
-                return -1
+                return n, -1
             t = t_out[k] if dt == t_out[k] - t else t + dt
             steps += 1
             if steps > max_steps:
-                return -1
-        T, xe, st = temperature_from_u(nH, u, xe, table, params)
-        u_out[k] = u
-        T_out[k] = T
-    return steps
+                return n, -1
+            room = rec.shape[0] - n - (t_out.size - k)
+            if abs(np.log(T) - lnT_last) > dlnT_record and t < t_out[k] and room > 0:
+                rec[n, 0], rec[n, 1], rec[n, 2] = t, u, T
+                n += 1
+                lnT_last = np.log(T)
+        rec[n, 0], rec[n, 1], rec[n, 2] = t, u, T
+        n += 1
+        lnT_last = np.log(T)
+    return n, steps

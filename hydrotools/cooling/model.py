@@ -15,7 +15,7 @@ from hydrotools.cooling import evolve as _ev
 from hydrotools.cooling.rates import build_rate_table
 from hydrotools.cooling.uvb import NoUVB, UVBackground
 from hydrotools.errors import ConvergenceError, InputError
-from hydrotools.units import positive_finite, to_cgs
+from hydrotools.units import flat_broadcast, positive_finite, to_cgs
 
 #: Temperature range of the Katz96 rate table [log10 K]; the fits are not used outside it.
 LOG_T_MIN = 1.0
@@ -112,8 +112,8 @@ class CoolingModel:
             raise InputError(
                 f"T = {float(bad)!r} K lies off the cooling table ({lo:g} K to {hi:g} K)"
             )
-        nH, T = np.broadcast_arrays(nH, T)
-        return np.ascontiguousarray(nH).ravel(), np.ascontiguousarray(T).ravel(), nH.shape
+        (nH, T), shape = flat_broadcast(nH, T)
+        return nH, T, shape
 
     @staticmethod
     def _raise_failures(ok: np.ndarray, what: str, *pairs: tuple[str, np.ndarray]) -> None:
@@ -206,8 +206,7 @@ class CoolingModel:
         """
         n = positive_finite(nH, "cm^-3", "n_H")
         e = positive_finite(u, "erg/g", "u")
-        n, e = (np.ascontiguousarray(a).ravel() for a in np.broadcast_arrays(n, e))
-        shape = np.broadcast_shapes(np.shape(nH), np.shape(u))
+        (n, e), shape = flat_broadcast(n, e)
         T, xe = np.empty(n.size), np.empty(n.size)
         status = np.empty(n.size, dtype=np.int64)
         _cool.temperature_grid(n, e, self.table, self.params, T, xe, status)
@@ -255,10 +254,7 @@ class CoolingModel:
         d = to_cgs(dt, "s", "dt")
         if not np.all(np.isfinite(d) & (d >= 0)):
             raise InputError(f"dt must be finite and >= 0; got {d.ravel()[0]!r} s")
-        e, r, d = (
-            np.ascontiguousarray(a, dtype=np.float64).ravel() for a in np.broadcast_arrays(e, r, d)
-        )
-        shape = np.broadcast_shapes(np.shape(u), np.shape(rho), np.shape(dt))
+        (e, r, d), shape = flat_broadcast(e, r, d)
         u_new, T_new = np.empty(e.size), np.empty(e.size)
         status = np.empty(e.size, dtype=np.int64)
         _ev.cool_isochoric_grid(e, r, d, self.table, self.params, u_new, T_new, status)

@@ -12,14 +12,10 @@ from hydrotools.errors import ConvergenceError, InputError
 
 
 def output_times(t_end: float, n_output: int) -> np.ndarray:
-    """About ``n_output`` times from 0 to ``t_end``: half log-spaced from ``1e-6 t_end`` (the
-    early evolution), half evenly spaced (so a late, sudden drop is resolved too)."""
-    n = max(n_output, 4)
-    log = np.logspace(np.log10(t_end) - 6, np.log10(t_end), n - n // 2)
-    lin = np.linspace(0.0, t_end, n // 2 + 1)
-    t = np.unique(np.concatenate([lin, log[:-1]]))
-    keep = np.concatenate([[True], np.diff(t) > 1e-9 * t_end])
-    return t[keep]
+    """``n_output`` log-spaced times from ``1e-6 t_end`` to ``t_end`` (exactly)."""
+    t = np.logspace(np.log10(t_end) - 6, np.log10(t_end), max(n_output, 2))
+    t[-1] = t_end
+    return t
 
 
 def evolve_parcel(
@@ -30,12 +26,15 @@ def evolve_parcel(
     step_fraction: float = 0.01,
     n_output: int = 200,
     max_steps: int = 10_000_000,
+    dlnT_record: float = 0.02,
 ) -> xr.Dataset:
     """Cool a parcel of hydrogen density ``nH`` [cm^-3] from ``T0`` [K] for ``t_end`` [s].
 
     Integrates du/dt = -Lambda_net/rho with the backward-Euler step of
     :func:`hydrotools.cooling.evolve.cool_isochoric`, each step at most ``step_fraction`` of
-    the current cooling time.
+    the current cooling time. The state is recorded at t = 0, at ``n_output`` log-spaced times
+    and wherever ln T moved by more than ``dlnT_record`` in between (at most ``4 n_output``
+    such records), so fast drops are resolved in the output.
 
     Returns
     -------
@@ -49,16 +48,17 @@ def evolve_parcel(
         raise InputError(f"step_fraction must be > 0, got {step_fraction!r}")
     u0 = float(model.internal_energy(nH, T0))
     rho = nH * M_PROTON / model.hydrogen_fraction
-    t = output_times(t_end, n_output)
-    u_out, T_out = np.empty(t.size), np.empty(t.size)
-    steps = cool_parcel(
-        u0, rho, t, step_fraction, max_steps, model.table, model.params, u_out, T_out
+    t_out = output_times(t_end, n_output)
+    rec = np.empty((t_out.size + 1 + 4 * n_output, 3))
+    n, steps = cool_parcel(
+        u0, rho, t_out, step_fraction, max_steps, dlnT_record, model.table, model.params, rec
     )
     if steps < 0:
         raise ConvergenceError(
             f"the parcel integration (n_H = {nH!r} cm^-3, T0 = {T0!r} K) failed or took more "
             f"than {max_steps} steps"
         )
+    t, u_out, T_out = rec[:n].T
     eq = model.equilibrium(nH, T_out)
     net = model.net_cooling(nH, T_out)
     time = ("time", t / YEAR, {"long_name": "time since the start", "units": "yr"})

@@ -18,6 +18,7 @@ from hydrotools.cooling.cooling import CHANNEL_NAMES, U_PER_T
 from hydrotools.cooling.model import SPECIES, CoolingModel
 from hydrotools.cooling.uvb import UVBackground
 from hydrotools.errors import DataFileError, InputError
+from hydrotools.units import flat_broadcast
 
 _CHANNEL_LONG = {
     "excitation_HI": "collisional excitation cooling of H0",
@@ -240,9 +241,7 @@ class CoolingTableLookup:
 
     def net_cooling(self, nH: np.ndarray, T: np.ndarray) -> np.ndarray:
         """Lambda_net [erg s^-1 cm^-3] at hydrogen density ``nH`` [cm^-3] and ``T`` [K]."""
-        n, t = (
-            np.ascontiguousarray(a, dtype=np.float64).ravel() for a in np.broadcast_arrays(nH, T)
-        )
+        (n, t), shape = flat_broadcast(nH, T)
         for name, arr, (lo, hi) in (("n_H", n, self.nH_range), ("T", t, self.T_range)):
             bad = ~((arr >= lo * (1 - 1e-12)) & (arr <= hi * (1 + 1e-12)))
             if np.any(bad):
@@ -251,4 +250,4 @@ class CoolingTableLookup:
                 )
         out = np.empty(n.size)
         lookup_net_cooling(self.log_cool, self.log_heat, *self.lx, *self.ly, n, t, out)
-        return out.reshape(np.broadcast_shapes(np.shape(nH), np.shape(T)))
+        return out.reshape(shape)

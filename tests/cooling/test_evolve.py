@@ -30,20 +30,24 @@ def reference(model, T0, t_end, t_eval):
 def test_matches_tight_integration_with_small_steps(name, request):
     model = request.getfixturevalue(name)
     t_end = 60e6 * YEAR  # from 1e6 K (t_cool ~ 25 Myr) through the H peak to ~1e4 K
-    ds = evolve_parcel(model, NH, 1e6, t_end, step_fraction=2e-4, n_output=40)
+    ds = evolve_parcel(model, NH, 1e6, t_end, step_fraction=2e-5, n_output=40)
     t = np.minimum(ds["time"].values * YEAR, t_end)
     T_ref = reference(model, 1e6, t_end, t)
     err = np.abs(ds["T"].values / T_ref - 1)
-    # backward Euler's global error is ~ step_fraction/2 per e-fold of u; 2e-4 of t_cool per
-    # step keeps it well under the 1e-3 the issue asks for
+    # backward Euler's error is ~ step_fraction/2 per e-fold of u, but during the drop through
+    # the H peak T falls on the local cooling time, so a timing error of ~f t (f = step
+    # fraction, t ~ 20 Myr) shows up as f t / t_cool ~ 30 f in T: f = 2e-5 keeps it < 1e-3
     assert err.max() < 1e-3, err.max()
     assert ds["T"].values[-1] < 2e4
 
 
 def test_first_order_convergence(cie):
-    """Fixed steps over a stretch where T falls from 1e6 K to ~4e5 K: error ~ dt^1."""
+    """Fixed steps over 15 Myr (T falls from 1e6 K to ~6e5 K): error ~ dt^1.
+
+    The errors measured (1e-4 .. 4e-3) sit far above the reference's 1e-10 tolerance.
+    """
     u0 = float(cie.internal_energy(NH, 1e6))
-    t_end = 2e5 * YEAR
+    t_end = 15e6 * YEAR
     T_ref = reference(cie, 1e6, t_end, [t_end])[0]
     errs = []
     ns = [25, 50, 100, 200, 400]
@@ -85,4 +89,12 @@ def test_zero_step_changes_nothing(cie):
 
 def test_output_times():
     t = output_times(10.0, 5)
-    assert t[0] == 0 and t[-1] == pytest.approx(10.0) and np.all(np.diff(t) > 0)
+    assert t[0] == pytest.approx(1e-5) and t[-1] == 10.0 and np.all(np.diff(t) > 0)
+
+
+def test_fast_drops_are_sampled(cie):
+    ds = evolve_parcel(cie, NH, 1e6, 1e9 * YEAR, n_output=50)
+    lnT = np.log(ds["T"].values)
+    # between scheduled outputs no jump in ln T exceeds the record threshold by much
+    assert np.max(np.abs(np.diff(lnT))) < 0.1
+    assert ds["time"].values[0] == 0 and np.all(np.diff(ds["time"].values) > 0)
