@@ -192,3 +192,16 @@ def test_evolve_bad_time(tmp_path):
 def test_plot_of_a_missing_table(tmp_path):
     r = run("cooling", "plot", tmp_path / "none.nc", "-o", tmp_path / "c.png")
     assert r.exit_code == 2 and "does not exist" in r.output
+
+
+def test_a_solver_failure_exits_1_with_its_message(tmp_path, monkeypatch):
+    from hydrotools.cli import cooling as cli_cooling
+    from hydrotools.errors import ConvergenceError
+
+    def fail(*args, **kwargs):
+        raise ConvergenceError("the parcel integration failed")
+
+    monkeypatch.setattr(cli_cooling, "evolve_parcel", fail)
+    r = run("cooling", "evolve", "-o", tmp_path / "e.nc")
+    assert r.exit_code == 1 and "the parcel integration failed" in r.output
+    assert list(tmp_path.iterdir()) == []

@@ -125,3 +125,18 @@ def test_quantities_are_converted(cie):
     assert a["x_e"] == pytest.approx(b["x_e"], rel=1e-14)
     with pytest.raises(InputError, match="units of km"):
         cie.equilibrium(1.0, 1e4 * u.km)
+
+
+def test_failed_solves_raise_naming_the_point():
+    from hydrotools.errors import ConvergenceError
+
+    ok = np.array([True, False, True])
+    with pytest.raises(
+        ConvergenceError, match=r"n_e iteration did not converge at n_H = 2.0, T = 20.0"
+    ):
+        CoolingModel._raise_failures(
+            ok,
+            "the n_e iteration",
+            ("n_H", np.array([1.0, 2.0, 3.0])),
+            ("T", np.array([10.0, 20.0, 30.0])),
+        )
