@@ -195,8 +195,11 @@ def test_plot_of_a_missing_table(tmp_path):
 
 
 def test_a_solver_failure_exits_1_with_its_message(tmp_path, monkeypatch):
-    from hydrotools.cli import cooling as cli_cooling
+    import importlib
+
     from hydrotools.errors import ConvergenceError
+
+    cli_cooling = importlib.import_module("hydrotools.cli.cooling")  # the module, not the group
 
     def fail(*args, **kwargs):
         raise ConvergenceError("the parcel integration failed")
