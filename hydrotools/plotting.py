@@ -98,3 +98,82 @@ def plot_parcel(ds: xr.Dataset, path: Path) -> Path:
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_sh03_eos(ds: xr.Dataset, path: Path) -> Path:
+    """SH03 effective EOS: log P_eff against log n_H with the 1e4 K isotherm and the threshold;
+    cold fraction and SFR per mass beside it."""
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
+    nH = ds["n_H"].values
+    P = ds["P_eff"].values
+    nth = float(ds.attrs["n_H_threshold"])
+    below = nH <= nth
+    iso = P[below][-1] / nH[below][-1] * nH if below.any() else None
+    ax.loglog(nH, P, "-", lw=2, label=r"SH03 effective EOS $P_\mathrm{eff}$")
+    if iso is not None:
+        ax.loglog(nH, iso, "k--", lw=1, label="isothermal, $10^4$ K")
+    ax.axvline(nth, color="tab:red", lw=1, ls=":", label=f"threshold n_H = {nth:.3g} cm$^{{-3}}$")
+    ax.set_xlabel(r"$n_\mathrm{H}$ [cm$^{-3}$]")
+    ax.set_ylabel(r"$P_\mathrm{eff}$ [dyn cm$^{-2}$]")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="major", alpha=0.3)
+    ax.set_title("effective equation of state")
+    ax2.semilogx(nH, ds["x_cold"].values, "-", lw=2, label="cold fraction x")
+    ax2.set_ylabel("x")
+    ax2.set_ylim(0, 1.02)
+    ax3 = ax2.twinx()
+    sfr = ds["sfr_per_mass"].values
+    ax3.loglog(nH[sfr > 0], sfr[sfr > 0], "-", color="tab:orange", lw=1.6, label="SFR / gas mass")
+    ax3.set_ylabel(r"$\dot\rho_\star/\rho$ [yr$^{-1}$]")
+    ax2.axvline(nth, color="tab:red", lw=1, ls=":")
+    ax2.set_xlabel(r"$n_\mathrm{H}$ [cm$^{-3}$]")
+    ax2.set_title("cold fraction (blue) and star formation rate per mass (orange)")
+    ax2.grid(True, which="major", alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_sh03_parcel(ds: xr.Dataset, path: Path) -> Path:
+    """Relaxation of a multiphase parcel to the quasi-static solution."""
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.6))
+    t = ds["time"].values[1:]
+    ax.semilogx(t, ds["x_cold"].values[1:], "-", lw=2, label="parcel x")
+    ax.semilogx(t, ds["x_cold_qs"].values[1:], "k--", lw=1.2, label="quasi-static x at rho(t)")
+    ax.set_xlabel("time [yr]")
+    ax.set_ylabel("cold fraction")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    ax2.loglog(t, ds["u_eff"].values[1:], "-", lw=2, label="parcel u_eff")
+    ax2.loglog(t, ds["u_eff_qs"].values[1:], "k--", lw=1.2, label="quasi-static u_eff")
+    ax2.loglog(t, ds["u_hot"].values[1:], ":", lw=1.2, label="hot phase u_h")
+    ax2.set_xlabel("time [yr]")
+    ax2.set_ylabel("specific energy [erg g$^{-1}$]")
+    ax2.legend(fontsize=8)
+    ax2.grid(True, which="both", alpha=0.3)
+    fig.suptitle(
+        f"SH03 parcel, initial n_H = {ds.attrs.get('n_H_initial', float('nan')):.3g} cm$^{{-3}}$",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_kennicutt(ds: xr.Dataset, path: Path) -> Path:
+    """Sigma_SFR against Sigma_gas of SH03 sheets beside the Kennicutt (1998) law."""
+    fig, ax = plt.subplots(figsize=(7, 5))
+    sg = ds["sigma_gas"].values
+    ss = ds["sigma_sfr"].values
+    ok = ss > 0
+    ax.loglog(sg[ok], ss[ok], "o-", ms=3, lw=1.6, label="SH03 self-gravitating sheets")
+    ax.loglog(sg, ds["sigma_sfr_kennicutt"].values, "k--", lw=1.2, label="Kennicutt (1998)")
+    ax.set_xlabel(r"$\Sigma_\mathrm{gas}$ [M$_\odot$ pc$^{-2}$]")
+    ax.set_ylabel(r"$\Sigma_\mathrm{SFR}$ [M$_\odot$ yr$^{-1}$ kpc$^{-2}$]")
+    ax.set_title(
+        f"slope {ds.attrs.get('slope', float('nan')):.2f} (20-1000 M$_\\odot$ pc$^{{-2}}$), "
+        f"median ratio {ds.attrs.get('ratio_median', float('nan')):.2f}",
+        fontsize=10,
+    )
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -12,6 +12,7 @@ import click
 from hydrotools._version import __version__
 from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.cli.cooling import cooling
+from hydrotools.cli.sfr import sfr
 
 
 @click.group(cls=HydrotoolsGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -26,3 +27,4 @@ def main() -> None:
 
 
 main.add_command(cooling)
+main.add_command(sfr)

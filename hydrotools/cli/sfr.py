@@ -1,0 +1,115 @@
+"""``hydrotools sfr ...``: the SH03 effective EOS, a multiphase parcel, the Kennicutt law."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from hydrotools.cli.common import command_line, config_options, load, output_options, prepare_output
+from hydrotools.config import describe
+from hydrotools.errors import InputError
+from hydrotools.io import open_dataset, write_dataset
+from hydrotools.sfr.config import SFRConfig, build_model
+from hydrotools.sfr.kennicutt import kennicutt_relation
+from hydrotools.sfr.multiphase import evolve_multiphase
+from hydrotools.sfr.sh03 import effective_eos_dataset
+from hydrotools.sfr.winds import wind_speed
+
+
+@click.group()
+def sfr() -> None:
+    """Springel & Hernquist (2003) multiphase star formation (and Katz96's simple scheme)."""
+
+
+def _setup(config_path, overrides, extra=()):
+    cfg = load(SFRConfig, config_path, (*overrides, *extra))
+    return cfg, build_model(cfg)
+
+
+@sfr.command("eos")
+@config_options
+@output_options
+def eos_cmd(config_path, overrides, output, force):
+    """The quasi-static effective EOS over n_H, with the self-consistent threshold."""
+    cfg, model = _setup(config_path, overrides)
+    prepare_output(output, force)
+    nH = np.logspace(np.log10(cfg.eos.nH_min), np.log10(cfg.eos.nH_max), cfg.eos.n_points)
+    ds = effective_eos_dataset(model, nH)
+    ds.attrs["wind_speed_km_s"] = wind_speed(model.params, cfg.wind_eta, cfg.wind_chi) / 1e5
+    write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
+    click.echo(
+        f"wrote {output}: rho_th = {model.rho_th:.4e} g cm^-3 (n_H = {model.nH_th:.4g} cm^-3), "
+        f"x_th = {model.params.x_th:.4f}"
+    )
+
+
+@sfr.command("evolve")
+@config_options
+@click.option("--nH", "nH", default=None, help="Initial hydrogen density [cm^-3]; sets evolve.nH.")
+@click.option("--t-end", "t_end", default=None, help='Duration, e.g. "1 Gyr" or 1e9yr [yr].')
+@click.option("--T-hot0", "T_hot0", default=None, help="Initial hot-phase temperature [K].")
+@click.option("--x0", default=None, help="Initial cold mass fraction.")
+@output_options
+def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
+    """Evolve a multiphase parcel at fixed volume (stiff Radau integration)."""
+    extra = [
+        f"evolve.{k}={v}"
+        for k, v in (("nH", nH), ("t_end", t_end), ("T_hot0", T_hot0), ("x0", x0))
+        if v is not None
+    ]
+    cfg, model = _setup(config_path, overrides, extra)
+    prepare_output(output, force)
+    ev = cfg.evolve
+    ds = evolve_multiphase(model, ev.nH, ev.t_end, ev.T_hot0, ev.x0, ev.n_output)
+    write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
+    click.echo(
+        f"wrote {output}: x = {float(ds['x_cold'][-1]):.4f} (quasi-static "
+        f"{float(ds['x_cold_qs'][-1]):.4f}) after {ev.t_end:.3g} yr"
+    )
+
+
+@sfr.command("kennicutt")
+@config_options
+@output_options
+def kennicutt_cmd(config_path, overrides, output, force):
+    """Sigma_SFR against Sigma_gas of self-gravitating sheets, beside Kennicutt (1998)."""
+    cfg, model = _setup(config_path, overrides)
+    prepare_output(output, force)
+    lo = np.log10(model.nH_th) + 0.01
+    hi = np.log10(cfg.kennicutt.nH_max)
+    if hi <= lo:
+        raise InputError(
+            f"kennicutt.nH_max = {cfg.kennicutt.nH_max:g} cm^-3 must exceed the threshold "
+            f"({model.nH_th:.4g} cm^-3)"
+        )
+    ds = kennicutt_relation(model, np.logspace(lo, hi, cfg.kennicutt.n_points))
+    write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
+    click.echo(
+        f"wrote {output}: slope {ds.attrs['slope']:.3f} (20-1000 Msun/pc^2), median ratio to "
+        f"Kennicutt {ds.attrs['ratio_median']:.3f}"
+    )
+
+
+@sfr.command("plot")
+@click.argument("path", type=click.Path(dir_okay=False, path_type=Path))
+@output_options
+def plot_cmd(path, output, force):
+    """Plot a dataset written by `sfr eos`, `sfr evolve` or `sfr kennicutt`."""
+    prepare_output(output, force)
+    ds = open_dataset(path)
+    from hydrotools import plotting
+
+    kinds = {
+        "sh03_eos": plotting.plot_sh03_eos,
+        "sh03_parcel": plotting.plot_sh03_parcel,
+        "sh03_kennicutt": plotting.plot_kennicutt,
+    }
+    kind = ds.attrs.get("kind")
+    if kind not in kinds:
+        raise InputError(
+            f"{path} is not an sfr dataset (kind {kind!r}; expected one of {', '.join(kinds)})"
+        )
+    kinds[kind](ds, output)
+    click.echo(f"wrote {output}")

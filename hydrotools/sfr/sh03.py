@@ -1,0 +1,361 @@
+"""The quasi-static effective model of Springel & Hernquist (2003, MNRAS 339, 289; "SH03").
+
+Gas above a threshold density rho_th is a two-phase medium: cold clouds (mass fraction x, at
+u_c) embedded in a hot ambient phase (u_h) heated by supernovae. With the SH03 notation
+
+* t*(rho) = t0* (rho / rho_th)^(-1/2)                              (SH03 eq. 21)
+* A(rho) = A0 (rho / rho_th)^(-4/5)                                (cloud evaporation, eq. 19)
+* u_h = u_SN / (1 + A) + u_c                                       (eq. 15)
+* y = t* Lambda_net(rho, u_h) / (rho [beta u_SN - (1 - beta) u_c])   (eq. 16)
+* x = 1 + 1/(2y) - sqrt(1/y + 1/(4y^2)),  i.e. y (1 - x)^2 = x       (eq. 18)
+* P_eff = (gamma - 1) rho [(1 - x) u_h + x u_c],  rho_dot* = (1 - beta) x rho / t*   (eq. 12)
+
+and the threshold follows from requiring that the effective EOS join ordinary gas at 1e4 K:
+
+* x_th = 1 + (A0 + 1)(u_c - u_4) / u_SN                             (eq. 22)
+* rho_th = x_th / (1 - x_th)^2 (beta u_SN - (1 - beta) u_c)
+           / (t0* Lambda_net(rho_th, u_h) / rho_th^2)                (eq. 23)
+
+solved here self-consistently for rho_th (Lambda_net / rho^2 depends on rho through the
+ionisation state when a UV background is on, and through Compton cooling).
+
+Mean molecular weights (as SH03 and GADGET): u_SN, u_4 and the hot phase use fully ionised
+primordial gas, mu = 4 / (8 - 5 (1 - X)) = 0.588 for X = 0.76; the cold clouds use neutral gas,
+mu = 4 / (1 + 3 X) = 1.220. Lambda_net is the Katz96 net cooling of :mod:`hydrotools.cooling`
+at the hot phase's temperature, found from u_h with mu iterated by the equilibrium solver.
+
+Below rho_th gas is ordinary: x = 0, u = u_4 (1e4 K, ionised mu), no star formation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numba
+import numpy as np
+
+from hydrotools.constants import GAMMA, K_BOLTZMANN, M_PROTON, YEAR
+from hydrotools.cooling import CoolingModel
+from hydrotools.cooling.cooling import net_cooling_at_T, temperature_from_u
+from hydrotools.errors import ConvergenceError, InputError
+from hydrotools.units import flat_broadcast, positive_finite
+
+_JIT = {"cache": True, "nogil": True}
+
+#: Temperature at which the effective EOS joins ordinary gas [K] (SH03 section 3)
+T_JOIN = 1e4
+
+
+def mu_ionised(X: float) -> float:
+    """Mean molecular weight of fully ionised H+He gas, 4 / (8 - 5 (1 - X))."""
+    return 4.0 / (8.0 - 5.0 * (1.0 - X))
+
+
+def mu_neutral(X: float) -> float:
+    """Mean molecular weight of neutral H+He gas, 4 / (1 + 3 X)."""
+    return 4.0 / (1.0 + 3.0 * X)
+
+
+def u_from_T(T: float, mu: float) -> float:
+    """Specific internal energy k T / ((gamma - 1) mu m_p) [erg g^-1]."""
+    return K_BOLTZMANN * T / ((GAMMA - 1.0) * mu * M_PROTON)
+
+
+@dataclasses.dataclass(frozen=True)
+class SH03Params:
+    """SH03 model parameters (defaults: SH03's).
+
+    Parameters
+    ----------
+    t0_star : float
+        Star formation timescale at the threshold [yr] (2.1 Gyr).
+    beta : float
+        Mass fraction of massive stars that explode at once (0.1).
+    A0 : float
+        Cloud evaporation efficiency at the threshold (1000).
+    T_SN : float
+        Supernova temperature [K] (1e8); u_SN uses the ionised mu.
+    T_cold : float
+        Cold cloud temperature [K] (1000); u_c uses the neutral mu.
+    hydrogen_fraction : float
+        X (0.76).
+    """
+
+    t0_star: float = 2.1e9
+    beta: float = 0.1
+    A0: float = 1000.0
+    T_SN: float = 1e8
+    T_cold: float = 1000.0
+    hydrogen_fraction: float = 0.76
+
+    def __post_init__(self) -> None:
+        checks = [
+            (0.0 < self.beta < 1.0, f"beta must lie in (0, 1), got {self.beta!r}"),
+            (
+                self.t0_star > 0 and math.isfinite(self.t0_star),
+                f"t0_star must be > 0 yr, got {self.t0_star!r}",
+            ),
+            (self.A0 > 0 and math.isfinite(self.A0), f"A0 must be > 0, got {self.A0!r}"),
+            (self.T_SN > 0 and math.isfinite(self.T_SN), f"T_SN must be > 0 K, got {self.T_SN!r}"),
+            (
+                self.T_cold > 0 and math.isfinite(self.T_cold),
+                f"T_cold must be > 0 K, got {self.T_cold!r}",
+            ),
+            (
+                self.T_cold < self.T_SN,
+                f"T_cold ({self.T_cold!r} K) must be below T_SN ({self.T_SN!r} K)",
+            ),
+            (
+                0.0 < self.hydrogen_fraction <= 1.0,
+                f"hydrogen_fraction must lie in (0, 1], got {self.hydrogen_fraction!r}",
+            ),
+        ]
+        for ok, why in checks:
+            if not ok:
+                raise InputError(why)
+
+    @property
+    def u_SN(self) -> float:
+        """Supernova specific energy [erg g^-1] (T_SN, ionised mu)."""
+        return u_from_T(self.T_SN, mu_ionised(self.hydrogen_fraction))
+
+    @property
+    def u_c(self) -> float:
+        """Cold cloud specific energy [erg g^-1] (T_cold, neutral mu)."""
+        return u_from_T(self.T_cold, mu_neutral(self.hydrogen_fraction))
+
+    @property
+    def u_4(self) -> float:
+        """Specific energy of ordinary gas at 1e4 K [erg g^-1] (ionised mu, as SH03)."""
+        return u_from_T(T_JOIN, mu_ionised(self.hydrogen_fraction))
+
+    @property
+    def epsilon_SN(self) -> float:
+        """SN energy per unit mass of stars formed, beta u_SN / (1 - beta) [erg g^-1]."""
+        return self.beta * self.u_SN / (1.0 - self.beta)
+
+    @property
+    def x_th(self) -> float:
+        """Cold fraction at the threshold, 1 + (A0 + 1)(u_c - u_4) / u_SN (SH03 eq. 22)."""
+        return 1.0 + (self.A0 + 1.0) * (self.u_c - self.u_4) / self.u_SN
+
+
+# -- kernels ------------------------------------------------------------------------------------
+# layout of the SH03 parameter vector
+S_T0, S_BETA, S_A0, S_USN, S_UC, S_U4, S_RHOTH, S_X, N_S = range(9)
+
+
+@numba.njit(inline="always", **_JIT)
+def cold_fraction(y: float) -> float:
+    """x = 1 + 1/(2y) - sqrt(1/y + 1/(4y^2)) (SH03 eq. 18), written to stay accurate for small
+    and large y: x = 2y / (1 + 2y + sqrt(1 + 4y)); 0 for y <= 0 (net heating)."""
+    if y <= 0.0:
+        return 0.0
+    return 2.0 * y / (1.0 + 2.0 * y + np.sqrt(1.0 + 4.0 * y))
+
+
+@numba.njit(**_JIT)
+def effective_state(rho, s, table, params):
+    """SH03 quasi-static state of gas at density ``rho`` [g cm^-3].
+
+    Returns ``(x, u_h, u_eff, t_star [s], A, status)``; below rho_th: ``(0, u_4, u_4, inf, 0, 0)``.
+    ``status`` is the cooling solver's (0 = fine).
+    """
+    rho_th = s[S_RHOTH]
+    if rho <= rho_th:
+        return 0.0, s[S_U4], s[S_U4], np.inf, 0.0, 0
+    r = rho / rho_th
+    t_star = s[S_T0] / np.sqrt(r)
+    A = s[S_A0] * r**-0.8
+    u_h = s[S_USN] / (1.0 + A) + s[S_UC]
+    nH = s[S_X] * rho / M_PROTON
+    T_h, xe, st = temperature_from_u(nH, u_h, -1.0, table, params)
+    net, _, it = net_cooling_at_T(nH, T_h, xe, table, params)
+    if it < 0:
+        st = -1
+    y = t_star * net / (rho * (s[S_BETA] * s[S_USN] - (1.0 - s[S_BETA]) * s[S_UC]))
+    x = cold_fraction(y)
+    u_eff = (1.0 - x) * u_h + x * s[S_UC]
+    return x, u_h, u_eff, t_star, A, st
+
+
+@numba.njit(parallel=True, **_JIT)
+def effective_grid(rho, s, table, params, out, status):
+    """:func:`effective_state` for every rho[k]; ``out`` (n, 5): x, u_h, u_eff, t_star, A."""
+    for k in numba.prange(rho.size):
+        x, u_h, u_eff, t_star, A, st = effective_state(rho[k], s, table, params)
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4] = x, u_h, u_eff, t_star, A
+        status[k] = st
+
+
+# -- the model ------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class SH03Model:
+    """SH03 parameters + the Katz96 cooling of the hot phase, with the threshold solved for.
+
+    Parameters
+    ----------
+    params : SH03Params
+    cooling : CoolingModel
+        Net cooling of the hot phase (its hydrogen fraction must equal ``params``'s).
+
+    Attributes
+    ----------
+    rho_th : float
+        Threshold density [g cm^-3] (SH03 eq. 23, solved self-consistently).
+    """
+
+    params: SH03Params = dataclasses.field(default_factory=SH03Params)
+    cooling: CoolingModel = dataclasses.field(default_factory=CoolingModel)
+    rho_th: float = dataclasses.field(init=False)
+    vector: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        p = self.params
+        if abs(self.cooling.hydrogen_fraction - p.hydrogen_fraction) > 1e-12:
+            raise InputError("the cooling model and SH03 must use the same hydrogen_fraction")
+        if not 0.0 < p.x_th < 1.0:
+            raise InputError(
+                f"x_th = {p.x_th:.4g} lies outside (0, 1): with A0 = {p.A0:g} the SN energy "
+                f"(T_SN = {p.T_SN:g} K) cannot keep the hot phase above 1e4 K"
+            )
+        s = np.zeros(N_S)
+        s[S_T0] = p.t0_star * YEAR
+        s[S_BETA], s[S_A0], s[S_USN], s[S_UC], s[S_U4] = p.beta, p.A0, p.u_SN, p.u_c, p.u_4
+        s[S_X] = p.hydrogen_fraction
+        object.__setattr__(self, "vector", s)
+        object.__setattr__(self, "rho_th", self._solve_threshold())
+        s[S_RHOTH] = self.rho_th
+
+    def _lambda_over_rho2(self, rho: float, u_h: float) -> float:
+        nH = self.params.hydrogen_fraction * rho / M_PROTON
+        T, xe, st = temperature_from_u(nH, u_h, -1.0, self.cooling.table, self.cooling.params)
+        if st != 0:
+            raise ConvergenceError(f"hot phase u_h = {u_h!r} erg/g has no temperature on the table")
+        net = net_cooling_at_T(nH, T, xe, self.cooling.table, self.cooling.params)[0]
+        return net / rho**2
+
+    def _solve_threshold(self) -> float:
+        """Fixed-point iteration of SH03 eq. 23 for rho_th (Lambda/rho^2 varies slowly with rho)."""
+        p = self.params
+        x = p.x_th
+        u_h = p.u_SN / (1.0 + p.A0) + p.u_c
+        energy = p.beta * p.u_SN - (1.0 - p.beta) * p.u_c
+        factor = x / (1.0 - x) ** 2 * energy / (p.t0_star * YEAR)
+        rho = 1e-24
+        for _ in range(200):
+            lam = self._lambda_over_rho2(rho, u_h)
+            if not lam > 0:
+                raise ConvergenceError(
+                    f"no SH03 threshold: the hot phase (u_h = {u_h:.4g} erg/g) is net heated"
+                )
+            new = factor / lam
+            if abs(new - rho) <= 1e-13 * new:
+                return new
+            rho = new
+        raise ConvergenceError("the SH03 threshold iteration did not converge in 200 steps")
+
+    @property
+    def nH_th(self) -> float:
+        """Threshold as a hydrogen number density [cm^-3]."""
+        return self.params.hydrogen_fraction * self.rho_th / M_PROTON
+
+    def evaluate(self, rho: Any) -> dict[str, np.ndarray]:
+        """The quasi-static effective model at gas densities ``rho`` [g cm^-3].
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            ``x_cold``, ``u_hot`` and ``u_eff`` [erg g^-1], ``t_star`` [yr] (inf below the
+            threshold), ``A``, ``P_eff`` [erg cm^-3 = dyn cm^-2], ``T_eff`` [K] (u_eff with the
+            ionised mu), ``sfr_per_mass`` [yr^-1] = (1 - beta) x / t*, and ``rho_sfr``
+            [g cm^-3 s^-1], each of the shape of ``rho``.
+        """
+        r = positive_finite(rho, "g/cm^3", "rho")
+        (flat,), shape = flat_broadcast(r)
+        out = np.empty((flat.size, 5))
+        status = np.empty(flat.size, dtype=np.int64)
+        effective_grid(flat, self.vector, self.cooling.table, self.cooling.params, out, status)
+        if np.any(status != 0):
+            k = int(np.argmax(status != 0))
+            raise ConvergenceError(f"the hot-phase cooling failed at rho = {flat[k]!r} g/cm^3")
+        x, u_h, u_eff, t_star, A = (out[:, j].reshape(shape) for j in range(5))
+        p = self.params
+        with np.errstate(divide="ignore"):
+            sfr_per_s = (1.0 - p.beta) * x / t_star
+        return {
+            "x_cold": x,
+            "u_hot": u_h,
+            "u_eff": u_eff,
+            "t_star": t_star / YEAR,
+            "A": A,
+            "P_eff": (GAMMA - 1.0) * r * u_eff,
+            "T_eff": u_eff
+            * (GAMMA - 1.0)
+            * mu_ionised(p.hydrogen_fraction)
+            * M_PROTON
+            / K_BOLTZMANN,
+            "sfr_per_mass": sfr_per_s * YEAR,
+            "rho_sfr": sfr_per_s * r,
+        }
+
+
+def effective_eos_dataset(model: SH03Model, nH: np.ndarray) -> Any:
+    """The quasi-static model over hydrogen densities ``nH`` [cm^-3] as an xarray Dataset.
+
+    Dims ``n_H`` (with ``rho`` [g cm^-3] as a second coordinate); variables ``P_eff``, ``u_eff``,
+    ``T_eff``, ``x_cold``, ``t_star``, ``sfr_per_mass``, ``u_hot``, ``A``; attributes hold the
+    threshold (``rho_threshold`` g cm^-3, ``n_H_threshold`` cm^-3), x_th, the mean molecular
+    weights and every parameter.
+    """
+    import xarray as xr
+
+    p = model.params
+    nH = positive_finite(nH, "cm^-3", "n_H")
+    rho = nH * M_PROTON / p.hydrogen_fraction
+    e = model.evaluate(rho)
+    meta = {
+        "P_eff": ("effective pressure (gamma-1) rho u_eff", "dyn cm^-2"),
+        "u_eff": ("effective specific energy (1-x) u_h + x u_c", "erg g^-1"),
+        "T_eff": ("effective temperature of u_eff (fully ionised mu)", "K"),
+        "x_cold": ("cold cloud mass fraction", "1"),
+        "t_star": ("star formation timescale t*", "yr"),
+        "sfr_per_mass": ("star formation rate per gas mass (1-beta) x / t*", "yr^-1"),
+        "u_hot": ("hot phase specific energy", "erg g^-1"),
+        "A": ("cloud evaporation efficiency", "1"),
+    }
+    ds = xr.Dataset(
+        {
+            k: ("n_H", e[k], {"long_name": long, "units": units})
+            for k, (long, units) in meta.items()
+        },
+        coords={
+            "n_H": ("n_H", nH, {"long_name": "hydrogen number density", "units": "cm^-3"}),
+            "rho": ("n_H", rho, {"long_name": "gas density", "units": "g cm^-3"}),
+        },
+    )
+    ds.attrs.update(
+        title="SH03 quasi-static effective equation of state",
+        kind="sh03_eos",
+        rho_threshold=model.rho_th,
+        n_H_threshold=model.nH_th,
+        x_threshold=p.x_th,
+        mu_hot=mu_ionised(p.hydrogen_fraction),
+        mu_cold=mu_neutral(p.hydrogen_fraction),
+        mu_note="u_SN, u_4 and the hot phase: fully ionised mu; cold clouds: neutral mu",
+        u_SN=p.u_SN,
+        u_cold=p.u_c,
+        u_4=p.u_4,
+        t0_star_yr=p.t0_star,
+        beta=p.beta,
+        A0=p.A0,
+        T_SN=p.T_SN,
+        T_cold=p.T_cold,
+        hydrogen_fraction=p.hydrogen_fraction,
+        cooling=(
+            f"Katz96, UV background {model.cooling.uvb.describe()}, z = {model.cooling.redshift:g}"
+        ),
+    )
+    return ds
