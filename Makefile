@@ -35,6 +35,7 @@ format: $(STAMP)
 ## bench: print the benchmark figures quoted in the README
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cooling.py
+	$(BIN)/python benchmarks/bench_sh03.py
 
 clean:
 	rm -rf $(VENV) results .snakemake .pytest_cache .ruff_cache

@@ -208,3 +208,50 @@ def test_a_solver_failure_exits_1_with_its_message(tmp_path, monkeypatch):
     r = run("cooling", "evolve", "-o", tmp_path / "e.nc")
     assert r.exit_code == 1 and "the parcel integration failed" in r.output
     assert list(tmp_path.iterdir()) == []
+
+
+def test_sfr_commands_and_plots(tmp_path):
+    for cmd, extra in (
+        ("eos", ["--set", "eos.n_points=40"]),
+        ("kennicutt", ["--set", "kennicutt.n_points=8", "--set", "kennicutt.nH_max=100"]),
+        ("evolve", ["--nH", "1", "--t-end", "2e8yr", "--set", "evolve.n_output=50"]),
+    ):
+        out = tmp_path / f"{cmd}.nc"
+        r = run("sfr", cmd, *extra, "-o", out)
+        assert r.exit_code == 0, r.output
+        ds = open_dataset(out)
+        for name, var in {**ds.coords, **ds.data_vars}.items():
+            assert "units" in var.attrs, (cmd, name)
+        png = tmp_path / f"{cmd}.png"
+        r = run("sfr", "plot", out, "-o", png)
+        assert r.exit_code == 0, r.output
+        assert png.read_bytes()[:4] == b"\x89PNG"
+    eos = open_dataset(tmp_path / "eos.nc")
+    assert eos.attrs["n_H_threshold"] == pytest.approx(0.130, rel=0.02)
+    assert "rho_th" in run("sfr", "eos", "-o", tmp_path / "e2.nc").output
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--set", "beta=1.5"], "beta: must lie in (0, 1)"),
+        (["--set", "T_cold=1e9 K"], "T_cold: must be below T_SN"),
+        (["--set", "t0_star=-2 Gyr"], "t0_star: must be > 0"),
+        (["--set", "t0_star=2 km"], "do not convert to yr"),
+        (["--set", "eos.nH_min=nan"], "eos.nH_min: must be finite"),
+        (["--set", "wind_chi=2"], "wind_chi: must lie in (0, 1)"),
+        (["--set", "uvb=nope"], "unknown UV background"),
+    ],
+)
+def test_sfr_bad_input_exits_2_and_writes_nothing(tmp_path, args, message):
+    r = run("sfr", "eos", *args, "-o", tmp_path / "e.nc")
+    assert r.exit_code == 2, r.output
+    assert message in r.output
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sfr_plot_refuses_other_datasets(tmp_path):
+    out = tmp_path / "t.nc"
+    run("cooling", "table", *SMALL, "-o", out)
+    r = run("sfr", "plot", out, "-o", tmp_path / "p.png")
+    assert r.exit_code == 2 and "not an sfr dataset" in r.output

@@ -306,7 +306,8 @@ def effective_eos_dataset(model: SH03Model, nH: np.ndarray) -> Any:
     """The quasi-static model over hydrogen densities ``nH`` [cm^-3] as an xarray Dataset.
 
     Dims ``n_H`` (with ``rho`` [g cm^-3] as a second coordinate); variables ``P_eff``, ``u_eff``,
-    ``T_eff``, ``x_cold``, ``t_star``, ``sfr_per_mass``, ``u_hot``, ``A``; attributes hold the
+    ``T_eff``, ``x_cold``, ``t_star``, ``sfr_per_mass``, ``u_hot``, ``A`` and ``gamma_eff``
+    (d ln P_eff / d ln rho, by finite differences on the grid); attributes hold the
     threshold (``rho_threshold`` g cm^-3, ``n_H_threshold`` cm^-3), x_th, the mean molecular
     weights and every parameter.
     """
@@ -326,6 +327,8 @@ def effective_eos_dataset(model: SH03Model, nH: np.ndarray) -> Any:
         "u_hot": ("hot phase specific energy", "erg g^-1"),
         "A": ("cloud evaporation efficiency", "1"),
     }
+    e["gamma_eff"] = np.gradient(np.log(e["P_eff"]), np.log(rho)) if rho.size > 1 else np.ones(1)
+    meta["gamma_eff"] = ("effective polytropic index d ln P_eff / d ln rho", "1")
     ds = xr.Dataset(
         {
             k: ("n_H", e[k], {"long_name": long, "units": units})
