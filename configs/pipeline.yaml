@@ -5,3 +5,5 @@ cooling:
   redshifts: [0.0, 3.0, 6.0]
   uvb: [none, treecool]
   plot_nH: [1.0e-4, 1.0]
+sfr:
+  config: configs/sh03.yaml

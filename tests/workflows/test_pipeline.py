@@ -35,7 +35,7 @@ def test_dry_run_plans_every_cooling_job(tmp_path):
     r = dry_run(tmp_path)
     assert r.returncode == 0, r.stderr + r.stdout
     out = r.stdout + r.stderr
-    for rule in ("cooling_table", "cooling_plot", "cooling_parcel"):
+    for rule in ("cooling_table", "cooling_plot", "cooling_parcel", "sfr_dataset", "sfr_plot"):
         assert rule in out
 
 
@@ -85,3 +85,5 @@ def test_default_pipeline_end_to_end(tmp_path):
     )
     assert r.returncode == 0, r.stderr[-3000:]
     assert (tmp_path / "results" / "cooling" / "curve_treecool.png").stat().st_size > 10_000
+    for kind in ("eos", "kennicutt", "evolve"):
+        assert (tmp_path / "results" / "sfr" / f"{kind}.png").stat().st_size > 10_000

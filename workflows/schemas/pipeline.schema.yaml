@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: hydrotools default pipeline config (configs/pipeline.yaml)
 type: object
 additionalProperties: false
-required: [results, cooling]
+required: [results, cooling, sfr]
 properties:
   results:
     type: string
@@ -29,3 +29,11 @@ properties:
         minItems: 1
         items: {type: number, exclusiveMinimum: 0}
         description: hydrogen densities [cm^-3] drawn in the cooling-curve plots
+  sfr:
+    type: object
+    additionalProperties: false
+    required: [config]
+    properties:
+      config:
+        type: string
+        description: SH03 config file passed to every sfr command
