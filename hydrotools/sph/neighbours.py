@@ -1,0 +1,149 @@
+"""Cell-linked lists for neighbour search in periodic and open boxes, 1-3 D (numba).
+
+Positions are always stored as (N, 3) arrays; in 1-D and 2-D the unused coordinates are zero
+and those axes get a single cell, so one code path serves every dimension. Particles are
+counting-sorted by cell (``order``, ``cell_start``); a neighbour query visits the 3^d cells
+around a particle's own. Periodic separations use the minimum image, which needs every search
+radius below half the box; along an axis with fewer than three cells the particles share one
+cell (the minimum image then covers the wrap).
+"""
+
+import numba
+import numpy as np
+
+_JIT = {"cache": True, "nogil": True}
+
+
+class CellGrid:
+    """Particles binned into cubic cells of side >= ``cell_size``.
+
+    Parameters
+    ----------
+    pos : numpy.ndarray, shape (N, 3)
+    dim : int
+        1, 2 or 3 (axes beyond ``dim`` must hold zeros).
+    lo, length : numpy.ndarray, shape (3,)
+        Box origin and size; for open boxes, anything enclosing the particles.
+    periodic : bool
+    cell_size : float
+        At least the largest search radius that will be used.
+    """
+
+    def __init__(
+        self,
+        pos: np.ndarray,
+        dim: int,
+        lo: np.ndarray,
+        length: np.ndarray,
+        periodic: bool,
+        cell_size: float,
+    ):
+        ncell = np.ones(3, dtype=np.int64)
+        for d in range(dim):
+            n = int(length[d] // cell_size)
+            ncell[d] = n if n >= 3 else 1
+        self.ncell = ncell
+        self.cell_len = np.where(ncell > 1, length / ncell, length)
+        self.cell_size = float(cell_size)
+        self.lo = np.asarray(lo, dtype=np.float64)
+        self.length = np.asarray(length, dtype=np.float64)
+        self.periodic = bool(periodic)
+        self.dim = dim
+        self.order, self.cell_start = _bin(pos, self.lo, self.cell_len, ncell)
+
+
+@numba.njit(**_JIT)
+def _cell_of(x, lo, cell_len, ncell):
+    c = np.empty(3, dtype=np.int64)
+    for d in range(3):
+        k = int((x[d] - lo[d]) / cell_len[d])
+        c[d] = min(max(k, 0), ncell[d] - 1)
+    return (c[0] * ncell[1] + c[1]) * ncell[2] + c[2]
+
+
+@numba.njit(**_JIT)
+def _bin(pos, lo, cell_len, ncell):
+    n = pos.shape[0]
+    total = ncell[0] * ncell[1] * ncell[2]
+    cell = np.empty(n, dtype=np.int64)
+    count = np.zeros(total + 1, dtype=np.int64)
+    for i in range(n):
+        cell[i] = _cell_of(pos[i], lo, cell_len, ncell)
+        count[cell[i] + 1] += 1
+    for c in range(total):
+        count[c + 1] += count[c]
+    start = count.copy()
+    order = np.empty(n, dtype=np.int64)
+    fill = count[:-1].copy()
+    for i in range(n):
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return order, start
+
+
+@numba.njit(inline="always", **_JIT)
+def separation(xi, xj, length, periodic):
+    """x_i - x_j (minimum image when periodic) and its squared norm."""
+    dx = xi[0] - xj[0]
+    dy = xi[1] - xj[1]
+    dz = xi[2] - xj[2]
+    if periodic:
+        dx -= length[0] * np.rint(dx / length[0])
+        dy -= length[1] * np.rint(dy / length[1])
+        dz -= length[2] * np.rint(dz / length[2])
+    return dx, dy, dz, dx * dx + dy * dy + dz * dz
+
+
+@numba.njit(inline="always", **_JIT)
+def neighbour_cells(x, lo, cell_len, ncell, periodic, out):
+    """Fill ``out`` (27,) with the cells around position ``x``; return how many."""
+    c = np.empty(3, dtype=np.int64)
+    for d in range(3):
+        k = int((x[d] - lo[d]) / cell_len[d])
+        c[d] = min(max(k, 0), ncell[d] - 1)
+    n = 0
+    for a in range(-1, 2):
+        if ncell[0] == 1 and a != 0:
+            continue
+        ia = c[0] + a
+        if ia < 0 or ia >= ncell[0]:
+            if not periodic:
+                continue
+            ia %= ncell[0]
+        for b in range(-1, 2):
+            if ncell[1] == 1 and b != 0:
+                continue
+            ib = c[1] + b
+            if ib < 0 or ib >= ncell[1]:
+                if not periodic:
+                    continue
+                ib %= ncell[1]
+            for e in range(-1, 2):
+                if ncell[2] == 1 and e != 0:
+                    continue
+                ie = c[2] + e
+                if ie < 0 or ie >= ncell[2]:
+                    if not periodic:
+                        continue
+                    ie %= ncell[2]
+                out[n] = (ia * ncell[1] + ib) * ncell[2] + ie
+                n += 1
+    return n
+
+
+@numba.njit(parallel=True, **_JIT)
+def count_neighbours(pos, radius, lo, cell_len, ncell, length, periodic, order, start, out):
+    """Number of particles j (including i) with |x_i - x_j| < radius[i] (for tests)."""
+    for i in numba.prange(pos.shape[0]):
+        cells = np.empty(27, dtype=np.int64)
+        nc = neighbour_cells(pos[i], lo, cell_len, ncell, periodic, cells)
+        r2max = radius[i] * radius[i]
+        k = 0
+        for m in range(nc):
+            c = cells[m]
+            for s in range(start[c], start[c + 1]):
+                j = order[s]
+                _, _, _, r2 = separation(pos[i], pos[j], length, periodic)
+                if r2 < r2max:
+                    k += 1
+        out[i] = k
