@@ -1,0 +1,270 @@
+"""Particles, scheme parameters and the kick-drift-kick leapfrog with global Courant steps.
+
+One step of length dt (GADGET-2's KDK):
+
+    v_{n+1/2} = v_n + a_n dt/2,           A_{n+1/2} = A_n + (dA/dt)_n dt/2
+    x_{n+1}   = x_n + v_{n+1/2} dt        (wrapped into a periodic box)
+    density and forces at x_{n+1} with the predicted v = v_{n+1/2} + a_n dt/2 and
+    A = A_{n+1/2} + (dA/dt)_n dt/2
+    v_{n+1}   = v_{n+1/2} + a_{n+1} dt/2, A_{n+1} = A_{n+1/2} + (dA/dt)_{n+1} dt/2
+
+The time step is the Courant condition with the signal velocity (the seed's Delta t_CV):
+dt = C min_i H_i / v_sig,i, v_sig,i = max_j (c_i + c_j - 3 min(w_ij, 0)).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hydrotools.errors import InputError
+from hydrotools.sph import forces as F
+from hydrotools.sph.density import compute_density
+from hydrotools.sph.kernels import CUBIC
+from hydrotools.sph.neighbours import CellGrid
+
+
+@dataclasses.dataclass(frozen=True)
+class SPHParams:
+    """Scheme parameters (GADGET-2 defaults where it has them).
+
+    Parameters
+    ----------
+    dim : int
+        1, 2 or 3.
+    box : tuple of float
+        Box size per axis (only the first ``dim`` are used); the box starts at 0.
+    periodic : bool
+    gamma : float
+    kernel : int
+        :data:`hydrotools.sph.kernels.CUBIC` or ``WENDLAND_C2``.
+    n_ngb : float
+        N_ngb of the constraint V_d H^d rho = N_ngb m.
+    viscosity : int
+        :data:`hydrotools.sph.forces.SIGNAL` (GADGET-2) or ``MONAGHAN``.
+    alpha, beta, eps : float
+        Viscosity parameters (beta and eps only for ``MONAGHAN``).
+    balsara : bool
+        Balsara switch on the viscosity.
+    formulation : int
+        ``forces.ENTROPY`` (A = P / rho^gamma evolved) or ``forces.ENERGY`` (u evolved).
+    courant : float
+        dt = courant min(H / v_sig) (GADGET-2's 2 x CourantFac with its H).
+    """
+
+    dim: int = 3
+    box: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    periodic: bool = True
+    gamma: float = 5.0 / 3.0
+    kernel: int = CUBIC
+    n_ngb: float = 48.0
+    viscosity: int = F.SIGNAL
+    alpha: float = 1.0
+    beta: float = 2.0
+    eps: float = 0.01
+    balsara: bool = True
+    formulation: int = F.ENTROPY
+    courant: float = 0.3
+
+    @property
+    def lo(self) -> np.ndarray:
+        """Box origin (3,)."""
+        return np.zeros(3)
+
+    @property
+    def length(self) -> np.ndarray:
+        """Box lengths (3,); unused axes are 1."""
+        out = np.ones(3)
+        out[: self.dim] = self.box[: self.dim]
+        return out
+
+
+@dataclasses.dataclass
+class Particles:
+    """Struct of arrays for N gas particles (positions are (N, 3) whatever the dimension)."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    mass: np.ndarray
+    thermal: np.ndarray  # entropy A = P / rho^gamma, or u, per SPHParams.formulation
+    H: np.ndarray
+    ids: np.ndarray
+    time: float = 0.0
+    # derived by compute_forces
+    rho: np.ndarray = dataclasses.field(default=None, repr=False)
+    P: np.ndarray = dataclasses.field(default=None, repr=False)
+    c: np.ndarray = dataclasses.field(default=None, repr=False)
+    acc: np.ndarray = dataclasses.field(default=None, repr=False)
+    dthermal: np.ndarray = dataclasses.field(default=None, repr=False)
+    v_sig: np.ndarray = dataclasses.field(default=None, repr=False)
+    n_ngb: np.ndarray = dataclasses.field(default=None, repr=False)
+
+    @property
+    def n(self) -> int:
+        """Number of particles."""
+        return self.mass.size
+
+    def check(self, params: SPHParams) -> None:
+        """Refuse NaN or non-positive masses, NaN positions, particles outside a periodic box."""
+        if not np.all(np.isfinite(self.mass) & (self.mass > 0)):
+            k = int(np.argmax(~(np.isfinite(self.mass) & (self.mass > 0))))
+            raise InputError(
+                f"particle {self.ids[k]} has mass {self.mass[k]!r}; masses must be > 0"
+            )
+        for name in ("pos", "vel", "thermal", "H"):
+            arr = getattr(self, name)
+            bad = ~np.isfinite(arr)
+            if np.any(bad):
+                k = int(np.argmax(bad.reshape(len(arr), -1).any(axis=1)))
+                raise InputError(f"particle {self.ids[k]} has a non-finite {name}")
+        if np.any(self.thermal <= 0):
+            k = int(np.argmax(self.thermal <= 0))
+            raise InputError(
+                f"particle {self.ids[k]} has non-positive entropy/energy {self.thermal[k]!r}"
+            )
+        if params.periodic:
+            L = params.length
+            out = (self.pos[:, : params.dim] < 0) | (self.pos[:, : params.dim] >= L[: params.dim])
+            if np.any(out):
+                k = int(np.argmax(out.any(axis=1)))
+                raise InputError(
+                    f"particle {self.ids[k]} at {self.pos[k, : params.dim].tolist()} lies outside "
+                    f"the periodic box {list(params.box[: params.dim])}"
+                )
+
+
+def pressure(thermal: np.ndarray, rho: np.ndarray, params: SPHParams) -> np.ndarray:
+    """P = A rho^gamma (entropy) or (gamma - 1) rho u (energy)."""
+    if params.formulation == F.ENTROPY:
+        return thermal * rho**params.gamma
+    return (params.gamma - 1.0) * rho * thermal
+
+
+def internal_energy(p: Particles, params: SPHParams) -> np.ndarray:
+    """u = A rho^(gamma-1) / (gamma-1), or u itself."""
+    if params.formulation == F.ENTROPY:
+        return p.thermal * p.rho ** (params.gamma - 1.0) / (params.gamma - 1.0)
+    return p.thermal
+
+
+def compute_forces(
+    p: Particles,
+    params: SPHParams,
+    vel: np.ndarray | None = None,
+    thermal: np.ndarray | None = None,
+) -> None:
+    """Density, smoothing lengths, pressures and forces at the current positions (in place).
+
+    ``vel`` and ``thermal`` are the predicted values to use (default: the particles' own).
+    """
+    vel = p.vel if vel is None else vel
+    thermal = p.thermal if thermal is None else thermal
+    dens = compute_density(
+        p.pos,
+        vel,
+        p.mass,
+        p.H,
+        params.n_ngb,
+        params.kernel,
+        params.dim,
+        params.lo,
+        params.length,
+        params.periodic,
+    )
+    p.H = dens["H"]
+    p.rho = dens["rho"]
+    p.n_ngb = dens["n_ngb"]
+    p.P = pressure(thermal, p.rho, params)
+    p.c = np.sqrt(params.gamma * p.P / p.rho)
+    if params.balsara:
+        a = np.abs(dens["div_v"])
+        balsara = a / (a + dens["curl_v"] + 1e-4 * p.c / p.H)
+    else:
+        balsara = np.ones(p.n)
+    grid = CellGrid(p.pos, params.dim, params.lo, params.length, params.periodic, float(p.H.max()))
+    p.acc = np.zeros((p.n, 3))
+    p.dthermal = np.zeros(p.n)
+    p.v_sig = np.zeros(p.n)
+    F.force_loop(
+        p.pos,
+        vel,
+        p.mass,
+        p.H,
+        p.rho,
+        p.P,
+        p.c,
+        dens["f_grad"],
+        balsara,
+        params.kernel,
+        params.dim,
+        grid.lo,
+        grid.cell_len,
+        grid.ncell,
+        grid.length,
+        params.periodic,
+        grid.order,
+        grid.cell_start,
+        params.viscosity,
+        params.alpha,
+        params.beta,
+        params.eps,
+        params.gamma,
+        params.formulation,
+        p.acc,
+        p.dthermal,
+        p.v_sig,
+    )
+
+
+def courant_step(p: Particles, params: SPHParams) -> float:
+    """Global Courant step C min_i H_i / v_sig,i."""
+    return float(params.courant * np.min(p.H / p.v_sig))
+
+
+def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
+    """Advance the particles by one kick-drift-kick step of length ``dt`` (in place).
+
+    Requires forces at the current state (:func:`compute_forces`).
+    """
+    half = 0.5 * dt
+    p.vel = p.vel + p.acc * half
+    p.thermal = p.thermal + p.dthermal * half
+    p.pos = p.pos + p.vel * dt
+    if params.periodic:
+        L = params.length
+        p.pos[:, : params.dim] %= L[: params.dim]
+        p.pos[:, : params.dim] = np.where(
+            p.pos[:, : params.dim] >= L[: params.dim], 0.0, p.pos[:, : params.dim]
+        )
+    vel_pred = p.vel + p.acc * half
+    thermal_pred = p.thermal + p.dthermal * half
+    compute_forces(p, params, vel_pred, thermal_pred)
+    p.vel = p.vel + p.acc * half
+    p.thermal = p.thermal + p.dthermal * half
+    p.time += dt
+
+
+def conserved(p: Particles, params: SPHParams) -> dict[str, float]:
+    """Total mass, momentum (3), angular momentum (3, about the box centre), kinetic, thermal
+    and total energy."""
+    m = p.mass
+    u = internal_energy(p, params)
+    centre = 0.5 * params.length
+    r = p.pos - centre
+    mom = (m[:, None] * p.vel).sum(axis=0)
+    ang = (m[:, None] * np.cross(r, p.vel)).sum(axis=0)
+    kin = 0.5 * float(np.sum(m * (p.vel**2).sum(axis=1)))
+    th = float(np.sum(m * u))
+    return {
+        "mass": float(m.sum()),
+        "momentum_x": float(mom[0]),
+        "momentum_y": float(mom[1]),
+        "momentum_z": float(mom[2]),
+        "angular_momentum_x": float(ang[0]),
+        "angular_momentum_y": float(ang[1]),
+        "angular_momentum_z": float(ang[2]),
+        "kinetic_energy": kin,
+        "thermal_energy": th,
+        "total_energy": kin + th,
+    }
