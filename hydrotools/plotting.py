@@ -177,3 +177,27 @@ def plot_kennicutt(ds: xr.Dataset, path: Path) -> Path:
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_sph_profiles(result: dict, path: Path) -> Path:
+    """Density, velocity and pressure of SPH particles against the exact solution."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    x = result["x"]
+    order = np.argsort(x)
+    label = {"sod": "x", "sedov": "r", "gresho": "r"}[result["problem"]]
+    vlabel = (
+        "v_phi"
+        if result["problem"] == "gresho"
+        else ("v_x" if result["problem"] == "sod" else "v_r")
+    )
+    for ax, key, name in zip(axes, ("rho", "v", "P"), ("density", vlabel, "pressure"), strict=True):
+        ax.plot(x, result[key], ".", ms=1.5, alpha=0.4, label="SPH particles")
+        ax.plot(x[order], result[f"{key}_exact"][order], "k-", lw=1.2, label="exact")
+        ax.set_xlabel(label)
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    l1 = ", ".join(f"L1({k}) = {v:.3g}" for k, v in result["L1"].items())
+    fig.suptitle(f"{result['problem']} at t = {result['time']:g}: {l1}", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)

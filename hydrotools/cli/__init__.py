@@ -13,6 +13,7 @@ from hydrotools._version import __version__
 from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.cli.cooling import cooling
 from hydrotools.cli.sfr import sfr
+from hydrotools.cli.sph import sph
 
 
 @click.group(cls=HydrotoolsGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -28,3 +29,4 @@ def main() -> None:
 
 main.add_command(cooling)
 main.add_command(sfr)
+main.add_command(sph)

@@ -61,3 +61,75 @@ def sod(
     V = {1: 2.0, 2: np.pi, 3: 4 * np.pi / 3}[dim]
     H = (params.n_ngb * m / (V * rho)) ** (1.0 / dim)
     return Particles(pos, np.zeros((n, 3)), np.full(n, m), thermal, H, np.arange(1, n + 1))
+
+
+def _lattice_box(n: int, params: SPHParams) -> np.ndarray:
+    d = params.dim
+    return cubic_lattice((n,) * d, (0.0,) * d, tuple(params.box[:d]))
+
+
+def _particles(
+    pos: np.ndarray, rho: float, P: np.ndarray, params: SPHParams, vel=None
+) -> Particles:
+    n = len(pos)
+    vol = float(np.prod(params.box[: params.dim]))
+    m = rho * vol / n
+    thermal = (
+        P / rho**params.gamma if params.formulation == ENTROPY else P / ((params.gamma - 1) * rho)
+    )
+    V = {1: 2.0, 2: np.pi, 3: 4 * np.pi / 3}[params.dim]
+    H = np.full(n, (params.n_ngb * m / (V * rho)) ** (1.0 / params.dim))
+    vel = np.zeros((n, 3)) if vel is None else vel
+    return Particles(pos, vel, np.full(n, m), np.asarray(thermal, float), H, np.arange(1, n + 1))
+
+
+def sedov(
+    n: int, params: SPHParams, E: float = 1.0, rho: float = 1.0, P0: float = 1e-6
+) -> Particles:
+    """Sedov blast: an n^3 lattice in the unit periodic box, E deposited as thermal energy in
+    the particles within one smoothing length of the centre, weighted by the kernel."""
+    from hydrotools.sph.kernels import kernel_values
+
+    pos = _lattice_box(n, params)
+    p = _particles(pos, rho, np.full(len(pos), P0), params)
+    centre = 0.5 * np.asarray(params.box[:3])
+    r = np.sqrt(((pos - centre) ** 2).sum(axis=1))
+    H = p.H[0]
+    w = np.array(
+        [kernel_values(params.kernel, params.dim, ri, H)[0] if ri < H else 0.0 for ri in r]
+    )
+    du = E * w / (p.mass * w.sum())  # sum m du = E
+    u = P0 / ((params.gamma - 1) * rho) + du
+    p.thermal = (
+        (params.gamma - 1) * u / rho ** (params.gamma - 1) if params.formulation == ENTROPY else u
+    )
+    return p
+
+
+def gresho_state(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gresho & Chan (1990) vortex: v_phi(r) and P(r) for rho = 1."""
+    v = np.where(r < 0.2, 5 * r, np.where(r < 0.4, 2 - 5 * r, 0.0))
+    with np.errstate(divide="ignore"):
+        P = np.where(
+            r < 0.2,
+            5 + 12.5 * r * r,
+            np.where(
+                r < 0.4,
+                9 + 12.5 * r * r - 20 * r + 4 * np.log(np.maximum(5 * r, 1e-300)),
+                3 + 4 * np.log(2.0),
+            ),
+        )
+    return v, P
+
+
+def gresho(n: int, params: SPHParams) -> Particles:
+    """Gresho-Chan vortex on an n^2 lattice in the unit periodic box (rho = 1)."""
+    pos = _lattice_box(n, params)
+    d = pos[:, :2] - 0.5
+    r = np.sqrt((d * d).sum(axis=1))
+    v, P = gresho_state(r)
+    vel = np.zeros((len(pos), 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vel[:, 0] = np.where(r > 0, -v * d[:, 1] / r, 0.0)
+        vel[:, 1] = np.where(r > 0, v * d[:, 0] / r, 0.0)
+    return _particles(pos, 1.0, P, params, vel)

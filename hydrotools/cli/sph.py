@@ -1,0 +1,119 @@
+"""``hydrotools sph ...``: run SPH test problems, compare snapshots with exact solutions."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from hydrotools.cli.common import load
+from hydrotools.errors import InputError
+from hydrotools.io.snapshots import read_snapshot
+from hydrotools.sph.config import SPHRunConfig
+from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
+from hydrotools.sph.simulation import run, snapshot_times
+
+
+@click.group()
+def sph() -> None:
+    """GADGET-2 entropy SPH in small boxes: test problems against exact solutions."""
+
+
+@sph.command("run")
+@click.argument("config_path", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Output folder (default: results/sph/<config name>).",
+)
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY.PATH=VALUE",
+    help="Override a config entry (repeatable).",
+)
+@click.option(
+    "--resume", is_flag=True, help="Continue from the last snapshot in the output folder."
+)
+@click.option(
+    "--force", is_flag=True, help="Overwrite the snapshots of an earlier run in the folder."
+)
+def run_cmd(config_path, output, overrides, resume, force):
+    """Run the problem of CONFIG_PATH, writing GADGET-4-format snapshots and diagnostics.nc."""
+    if not config_path.is_file():
+        raise InputError(f"config file {config_path} does not exist")
+    cfg = load(SPHRunConfig, config_path, overrides)
+    out = output or Path("results") / "sph" / config_path.stem
+    existing = sorted(out.glob("snapshot_*.hdf5")) if out.exists() else []
+    if existing and not (resume or force):
+        raise InputError(
+            f"{out} already holds snapshots; pass --resume to continue or --force to start over"
+        )
+    if force and not resume:
+        for f in existing:
+            f.unlink()
+    t_end = float(snapshot_times(cfg)[-1])
+    status = {"text": ""}
+    with click.progressbar(
+        length=1000,
+        label=f"sph {cfg.problem} {cfg.dim}-D",
+        show_eta=True,
+        item_show_func=lambda _: status["text"],
+    ) as bar:
+        done = [0]
+
+        def progress(step: int, t: float, dt: float) -> None:
+            k = int(1000 * t / t_end)
+            if k > done[0]:
+                status["text"] = f"step {step} t={t:.4g}/{t_end:g} dt={dt:.2e}"
+                bar.update(k - done[0])
+                done[0] = k
+
+        p = run(cfg, out, resume=resume, progress=progress)
+    n_snap = len(snapshot_times(cfg))
+    click.echo(
+        f"wrote {n_snap} snapshots and diagnostics.nc to {out} (t = {p.time:g}, {p.n} particles)"
+    )
+
+
+@sph.command("compare")
+@click.argument("snapshot", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--problem", type=click.Choice(PROBLEMS), required=True, help="Exact solution to compare with."
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write a profile plot (PNG).",
+)
+@click.option("--force", is_flag=True, help="Overwrite the plot if it exists.")
+@click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
+def compare_cmd(snapshot, problem, output, force, as_json):
+    """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
+    from hydrotools.cli.common import prepare_output
+
+    if output is not None:
+        prepare_output(output, force)
+    result = compare(read_snapshot(snapshot), problem)
+    figures = summary(result)
+    if as_json:
+        click.echo(json.dumps(figures, indent=2))
+    else:
+        click.echo(
+            f"{problem} at t = {result['time']:g}: "
+            + ", ".join(f"L1({k}) = {v:.4g}" for k, v in result["L1"].items())
+        )
+        for k, v in figures.items():
+            if k not in ("L1", "problem", "time"):
+                click.echo(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
+    if output is not None:
+        from hydrotools.plotting import plot_sph_profiles
+
+        plot_sph_profiles(result, output)
+        click.echo(f"wrote {output}")

@@ -1,0 +1,107 @@
+"""Snapshots against the exact solutions: profiles and L1 norms for Sod, Sedov and Gresho."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hydrotools.errors import InputError
+from hydrotools.exact import SedovSolution, solve_riemann
+from hydrotools.sph.ics import gresho_state
+
+PROBLEMS = ("sod", "sedov", "gresho")
+
+
+def _gamma(snap: dict[str, Any]) -> float:
+    return float(snap["parameters"].get("gamma", 5.0 / 3.0))
+
+
+def compare(snap: dict[str, Any], problem: str) -> dict[str, Any]:
+    """Profiles of a snapshot and the exact solution at its time, with L1 norms.
+
+    Returns a dict with ``x`` (the profile coordinate: x for Sod, r for Sedov and Gresho),
+    simulated and exact arrays, ``L1`` (per-particle mean absolute errors) and problem figures
+    (Sod: shock position; Sedov: radius and value of the binned density peak).
+    """
+    if problem not in PROBLEMS:
+        raise InputError(f"unknown problem {problem!r}; use one of {', '.join(PROBLEMS)}")
+    g = snap["gas"]
+    t = snap["time"]
+    if t <= 0:
+        raise InputError("the snapshot is at t = 0; nothing to compare")
+    pos = np.asarray(g["Coordinates"], float)
+    vel = np.asarray(g["Velocities"], float)
+    rho = np.asarray(g.get("Density", g.get("Densities")), float)
+    P = np.asarray(g.get("Pressure", g.get("Pressures")), float)
+    gamma = _gamma(snap)
+    out: dict[str, Any] = {"problem": problem, "time": t, "gamma": gamma}
+    if problem == "sod":
+        x = pos[:, 0]
+        sel = (x > 0.5) & (x < 1.5)
+        s = solve_riemann((1.0, 0.0, 1.0), (0.125, 0.0, 0.1), gamma)
+        re, ve, pe = s.sample((x - 1.0) / t)
+        # the periodic image of the interface at x = 0 = 2 is the mirrored problem
+        mirror = solve_riemann((0.125, 0.0, 0.1), (1.0, 0.0, 1.0), gamma)
+        for sel_m, x0 in ((x < 0.5, 0.0), (x >= 1.5, 2.0)):
+            rm, vm, pm = mirror.sample((x[sel_m] - x0) / t)
+            re[sel_m], ve[sel_m], pe[sel_m] = rm, vm, pm
+        out.update(x=x, rho=rho, v=vel[:, 0], P=P, rho_exact=re, v_exact=ve, P_exact=pe)
+        out["L1"] = {
+            "rho": float(np.mean(np.abs(rho[sel] - re[sel]))),
+            "v": float(np.mean(np.abs(vel[sel, 0] - ve[sel]))),
+            "P": float(np.mean(np.abs(P[sel] - pe[sel]))),
+        }
+        right = (x > 1.0 + s.u_star * t) & (x < 1.6)  # behind the contact, before the image
+        order = np.argsort(x[right])
+        xs, rs = x[right][order], rho[right][order]
+        threshold = 0.5 * (s.rho_star_R + 0.125)
+        above = np.nonzero(rs > threshold)[0]
+        out["shock_position"] = float(xs[above[-1]]) if above.size else float("nan")
+        out["shock_position_exact"] = 1.0 + t * s.wave_speeds()["shock_R"]
+    elif problem == "sedov":
+        centre = 0.5 * np.asarray(snap["box"][:3])
+        d = pos - centre
+        r = np.sqrt((d * d).sum(axis=1))
+        vr = np.where(r > 0, (vel * d).sum(axis=1) / np.maximum(r, 1e-300), 0.0)
+        sol = SedovSolution(E=1.0, rho=1.0, gamma=gamma)
+        re, ve, pe = sol.profiles(r, t)
+        R = sol.shock_radius(t)
+        out.update(x=r, rho=rho, v=vr, P=P, rho_exact=re, v_exact=ve, P_exact=pe)
+        inside = r < 1.5 * R
+        out["L1"] = {
+            "rho": float(np.mean(np.abs(rho[inside] - re[inside]))),
+            "v": float(np.mean(np.abs(vr[inside] - ve[inside]))),
+            "P": float(np.mean(np.abs(P[inside] - pe[inside]))),
+        }
+        n_side = round(len(r) ** (1 / 3))
+        edges = np.linspace(0, 1.5 * R, max(int(1.5 * R * n_side), 8) + 1)
+        idx = np.digitize(r, edges) - 1
+        ok = (idx >= 0) & (idx < len(edges) - 1)
+        sums = np.bincount(idx[ok], weights=rho[ok], minlength=len(edges) - 1)
+        counts = np.bincount(idx[ok], minlength=len(edges) - 1)
+        mean = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+        k = int(np.argmax(mean))
+        out["peak_radius"] = float(0.5 * (edges[k] + edges[k + 1]))
+        out["peak_density"] = float(mean[k])
+        out["shock_radius_exact"] = R
+        out["ahead_of_shock"] = int(np.count_nonzero((r > 1.05 * R) & (rho > 1.5)))
+    else:
+        d = pos[:, :2] - 0.5
+        r = np.sqrt((d * d).sum(axis=1))
+        vphi = np.where(
+            r > 0, (-vel[:, 0] * d[:, 1] + vel[:, 1] * d[:, 0]) / np.maximum(r, 1e-300), 0.0
+        )
+        ve, pe = gresho_state(r)
+        out.update(x=r, rho=rho, v=vphi, P=P, rho_exact=np.ones_like(r), v_exact=ve, P_exact=pe)
+        inside = r < 0.5
+        out["L1"] = {
+            "v_phi": float(np.mean(np.abs(vphi[inside] - ve[inside]))),
+            "P": float(np.mean(np.abs(P[inside] - pe[inside]))),
+        }
+    return out
+
+
+def summary(result: dict[str, Any]) -> dict[str, Any]:
+    """The scalar figures of :func:`compare` (JSON-ready)."""
+    return {k: v for k, v in result.items() if not isinstance(v, np.ndarray)}
