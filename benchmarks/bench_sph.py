@@ -1,22 +1,20 @@
 """Benchmark of one SPH kick-drift-kick step on a uniform periodic 3-D box.
 
-Measures
+Measures, on an n^3 lattice displaced at random by up to 0.1 spacing (velocities up to 0.01,
+rho = 1, A = 1, N_ngb = 48), best of ``--repeat`` after warm-ups on a small box:
 
 1. µs per particle-update of one full ``kdk_step`` (drift, densities with the h iteration,
-   forces, kicks; dt from ``courant_step``) on an n^3 box (a cubic lattice displaced at random
-   by up to 0.1 spacing, velocities up to 0.01, rho = 1, A = 1, N_ngb = 48), on 1 and 2 numba
-   threads (best of ``--repeat`` after warm-ups on a small box), with the speed-up and the
-   neighbour counts;
-2. where the time goes, on the most threads: ``CellGrid`` builds at the density (1.5 H_max) and
-   force (H_max) cell sizes, ``compute_density`` from converged H (its own grid build included)
-   and ``force_loop``, each in µs per particle;
-3. bytes per particle: the slope of the peak RSS of two fresh subprocesses (this script with
-   ``--memory-probe N``) that each build an N^3 box and step it once, at N = n/2 and n.
+   forces, kicks; dt from ``courant_step``) on 1 and 2 numba threads, and the neighbour counts;
+2. where the time goes (most threads): ``CellGrid`` builds, ``compute_density`` (its own grid
+   build included) from converged H and from the last step's H, ``force_loop``;
+3. bytes per particle: the slope of the peak RSS of fresh subprocesses (this script with
+   ``--memory-probe N``) that build an N^3 box and step it once, at N = n/2 and n.
 
 Run with ``make bench`` or ``.venv/bin/python benchmarks/bench_sph.py [--n N] [--repeat R]``.
 """
 
 import argparse
+import functools
 import os
 import platform
 import resource
@@ -72,10 +70,8 @@ def step(p: Particles) -> Callable[[], None]:
 
 def bench_step(p: Particles, repeat: int, threads: tuple[int, ...]) -> None:
     """Print µs per particle-update of one full step on each thread count."""
-    ngb = p.n_ngb
-    print(
-        f"box: {p.n:,} particles, neighbours mean {ngb.mean():.1f} min {ngb.min()} max {ngb.max()}"
-    )
+    k = p.n_ngb
+    print(f"box: {p.n:,} particles, neighbours mean {k.mean():.1f} min {k.min()} max {k.max()}")
     print(f"{'threads':>8}{'µs/update (wall)':>18}{'µs/update x cores':>19}{'speed-up':>10}")
     base = None
     for k in threads:
@@ -87,40 +83,43 @@ def bench_step(p: Particles, repeat: int, threads: tuple[int, ...]) -> None:
 
 def bench_parts(p: Particles, repeat: int) -> None:
     """Print µs per particle of the pieces of one step on the current thread count."""
+    H_prev = p.H.copy()
+    step(p)()
+    pos, vel, mass, A = p.pos, p.vel, p.mass, p.thermal
     args = (PRM.n_ngb, PRM.kernel, 3, PRM.lo, PRM.length, PRM.periodic)
-    dens = compute_density(p.pos, p.vel, p.mass, p.H, *args)
+    dens = compute_density(pos, vel, mass, H_prev, *args)
     rho, H = dens["rho"], dens["H"]
-    P = p.thermal * rho**PRM.gamma
+    P = A * rho**PRM.gamma
     c = np.sqrt(PRM.gamma * P / rho)
     a = np.abs(dens["div_v"])
     bal = a / (a + dens["curl_v"] + 1e-4 * c / H)
-    g = CellGrid(p.pos, 3, PRM.lo, PRM.length, PRM.periodic, float(H.max()))
-    acc, dth, vsig = np.zeros((p.n, 3)), np.zeros(p.n), np.zeros(p.n)
+    lo, L, per, hm = PRM.lo, PRM.length, PRM.periodic, float(H.max())
+    g = CellGrid(pos, 3, lo, L, per, hm)
+    out = (np.zeros((p.n, 3)), np.zeros(p.n), np.zeros(p.n))
+    den = functools.partial(compute_density, pos, vel, mass)
 
-    def forces() -> None:
+    def forces() -> None:  # as in compute_forces
         F.force_loop(
-            *(p.pos, p.vel, p.mass, H, rho, P, c, dens["f_grad"], bal, PRM.kernel, 3),
-            *(g.lo, g.cell_len, g.ncell, g.length, PRM.periodic, g.order, g.cell_start),
-            *(PRM.viscosity, PRM.alpha, PRM.beta, PRM.eps, PRM.gamma, PRM.formulation),
-            *(acc, dth, vsig),
+            *(pos, vel, mass, H, rho, P, c, dens["f_grad"], bal, PRM.kernel, 3, g.lo),
+            *(g.cell_len, g.ncell, g.length, per, g.order, g.cell_start, PRM.viscosity),
+            *(PRM.alpha, PRM.beta, PRM.eps, PRM.gamma, PRM.formulation, *out),
         )
 
-    def grid(size: float) -> Callable[[], None]:
-        return lambda: CellGrid(p.pos, 3, PRM.lo, PRM.length, PRM.periodic, size)
-
-    parts = {
-        "(a) CellGrid, density cells (1.5 H_max)": grid(1.5 * float(H.max())),
-        "(a) CellGrid, force cells (H_max)": grid(float(H.max())),
-        "(b) compute_density from converged H": lambda: compute_density(
-            p.pos, p.vel, p.mass, H, *args
-        ),
-        "(c) force_loop": forces,
-        "full kdk_step": step(p),
-    }
+    parts = [
+        ("(a) CellGrid, density cells (1.5 H_max)", lambda: CellGrid(pos, 3, lo, L, per, 1.5 * hm)),
+        ("(a) CellGrid, force cells (H_max)", lambda: CellGrid(pos, 3, lo, L, per, hm)),
+        ("(b) compute_density from converged H", lambda: den(H, *args)),
+        ("(b) compute_density from last step's H", lambda: den(H_prev, *args)),
+        ("(c) force_loop", forces),
+        ("full kdk_step", step(p)),
+    ]
+    us = [best_time(call, repeat) / p.n * 1e6 for _, call in parts]
+    parts.append(("rest: full - (a) force - (b) last H - (c)", None))
+    us.append(us[5] - us[1] - us[3] - us[4])
     print(f"breakdown on {numba.get_num_threads()} threads, best of {repeat}")
-    print(f"{'part':<42}{'µs/particle':>12}")
-    for name, call in parts.items():
-        print(f"{name:<42}{best_time(call, repeat) / p.n * 1e6:>12.3f}")
+    print(f"{'part':<44}{'µs/particle':>12}{'of step':>9}")
+    for (name, _), x in zip(parts, us, strict=True):
+        print(f"{name:<44}{x:>12.3f}{x / us[5]:>9.0%}")
 
 
 def probe(n: int) -> None:
@@ -130,16 +129,17 @@ def probe(n: int) -> None:
     print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * RSS_UNIT)
 
 
-def bench_memory(sizes: tuple[int, int], at_spawn: int) -> None:
+def bench_memory(sizes: tuple[int, int]) -> None:
     """Print the peak RSS of fresh probe subprocesses and the bytes per particle."""
+    at_spawn = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * RSS_UNIT
     rss = []
-    for n in sizes:
+    for n in (12, *sizes):
         cmd = [sys.executable, __file__, "--memory-probe", str(n)]
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
         rss.append(int(out.split()[-1]))
         note = "" if rss[-1] > at_spawn else " (not above this process's RSS: may be inherited)"
         print(f"peak RSS, {n}^3 = {n**3:,} particles: {rss[-1] / 2**20:8.1f} MiB{note}")
-    slope = (rss[1] - rss[0]) / (sizes[1] ** 3 - sizes[0] ** 3)
+    slope = (rss[2] - rss[1]) / (sizes[1] ** 3 - sizes[0] ** 3)
     print(f"memory per particle (slope): {slope:.0f} bytes")
 
 
@@ -160,11 +160,9 @@ def main(argv: list[str] | None = None) -> None:
     print(REFERENCE)
     print(TARGETS)
     print()
-    # Memory first: a child's ru_maxrss starts at this process's peak RSS at spawn.
-    bench_memory(
-        (max(args.n // 2, 12), args.n),
-        resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * RSS_UNIT,
-    )
+    # Memory first, while this process is small: a child's ru_maxrss starts at its parent's
+    # peak RSS at spawn. A first probe on a small box compiles or loads the numba cache.
+    bench_memory((max(args.n // 2, 12), args.n))
     print()
     for k in threads:  # warm-up: compile or load the numba cache on a small box
         numba.set_num_threads(k)

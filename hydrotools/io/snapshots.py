@@ -79,7 +79,7 @@ def write_snapshot(
             h.attrs["Flag_Entropy_ICs"] = np.int32(0)
             h.attrs["Flag_DoublePrecision"] = np.int32(1)
             h.attrs["Dimension"] = np.int32(dim)
-            h.attrs["Code"] = f"hydrotools {__version__}"
+            h.attrs["Code"] = np.bytes_(f"hydrotools {__version__}")
             p = f.create_group("Parameters")
             for key in ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s"):
                 p.attrs[key] = float(units[key])

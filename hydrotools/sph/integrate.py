@@ -110,7 +110,7 @@ class Particles:
         if not np.all(np.isfinite(self.mass) & (self.mass > 0)):
             k = int(np.argmax(~(np.isfinite(self.mass) & (self.mass > 0))))
             raise InputError(
-                f"particle {self.ids[k]} has mass {self.mass[k]!r}; masses must be > 0"
+                f"particle {self.ids[k]} has mass {float(self.mass[k])!r}; masses must be > 0"
             )
         for name in ("pos", "vel", "thermal", "H"):
             arr = getattr(self, name)
@@ -121,7 +121,7 @@ class Particles:
         if np.any(self.thermal <= 0):
             k = int(np.argmax(self.thermal <= 0))
             raise InputError(
-                f"particle {self.ids[k]} has non-positive entropy/energy {self.thermal[k]!r}"
+                f"particle {self.ids[k]} has non-positive entropy/energy {float(self.thermal[k])!r}"
             )
         if params.periodic:
             L = params.length

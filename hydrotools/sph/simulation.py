@@ -85,6 +85,12 @@ def _gas(p: Particles, prm: SPHParams) -> dict[str, np.ndarray]:
         "Entropy": A,
         "Pressure": p.P,
         "thermal_variable": p.thermal,
+        # the force state of the last step (computed with predicted v and A), so that a
+        # restart continues exactly as the uninterrupted run would
+        "Acceleration": p.acc,
+        "ThermalRate": p.dthermal,
+        "SignalVelocity": p.v_sig,
+        "NumberOfNeighbours": p.n_ngb,
     }
 
 
@@ -100,7 +106,7 @@ def particles_from_snapshot(snap: dict) -> Particles:
     """Particles from a snapshot written by :func:`run` (restart)."""
     g = snap["gas"]
     try:
-        return Particles(
+        p = Particles(
             np.array(g["Coordinates"], dtype=float),
             np.array(g["Velocities"], dtype=float),
             np.array(g["Masses"], dtype=float),
@@ -111,6 +117,14 @@ def particles_from_snapshot(snap: dict) -> Particles:
         )
     except KeyError as exc:
         raise DataFileError(f"snapshot lacks {exc} needed to restart") from None
+    if "Acceleration" in g:
+        p.acc = np.array(g["Acceleration"], dtype=float)
+        p.dthermal = np.array(g["ThermalRate"], dtype=float)
+        p.v_sig = np.array(g["SignalVelocity"], dtype=float)
+        p.rho = np.array(g["Density"], dtype=float)
+        p.P = np.array(g["Pressure"], dtype=float)
+        p.n_ngb = np.array(g["NumberOfNeighbours"], dtype=np.int64)
+    return p
 
 
 DIAG_NAMES = (
@@ -192,7 +206,8 @@ def run(
         p = initial_conditions(cfg, prm)
         next_snap = 0
     p.check(prm)
-    compute_forces(p, prm)
+    if p.acc is None:  # fresh start (or a snapshot without the force state)
+        compute_forces(p, prm)
     if not rows:
         rows.append(_diag_row(p, prm, 0.0))
     steps = 0
