@@ -148,6 +148,19 @@ def internal_energy(p: Particles, params: SPHParams) -> np.ndarray:
     return p.thermal
 
 
+def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
+    """Origin and size of the region the cells cover: the box if periodic, else the
+    particles' bounding box (open boundaries: the gas may expand freely)."""
+    if params.periodic:
+        return params.lo, params.length
+    lo = np.zeros(3)
+    length = np.ones(3)
+    d = params.dim
+    lo[:d] = p.pos[:, :d].min(axis=0)
+    length[:d] = np.maximum(p.pos[:, :d].max(axis=0) - lo[:d], 1e-300) * (1 + 1e-12)
+    return lo, length
+
+
 def compute_forces(
     p: Particles,
     params: SPHParams,
@@ -160,6 +173,7 @@ def compute_forces(
     """
     vel = p.vel if vel is None else vel
     thermal = p.thermal if thermal is None else thermal
+    lo, length = domain(p, params)
     dens = compute_density(
         p.pos,
         vel,
@@ -168,8 +182,8 @@ def compute_forces(
         params.n_ngb,
         params.kernel,
         params.dim,
-        params.lo,
-        params.length,
+        lo,
+        length,
         params.periodic,
     )
     p.H = dens["H"]
@@ -182,7 +196,7 @@ def compute_forces(
         balsara = a / (a + dens["curl_v"] + 1e-4 * p.c / p.H)
     else:
         balsara = np.ones(p.n)
-    grid = CellGrid(p.pos, params.dim, params.lo, params.length, params.periodic, float(p.H.max()))
+    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, float(p.H.max()))
     p.acc = np.zeros((p.n, 3))
     p.dthermal = np.zeros(p.n)
     p.v_sig = np.zeros(p.n)

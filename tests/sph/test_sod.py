@@ -69,3 +69,21 @@ def test_other_scheme_choices_solve_sod(kw):
     p, _, c0, c1 = run(200, **kw)
     assert l1_density(p) < 0.015
     assert abs(c1["total_energy"] / c0["total_energy"] - 1) < 5e-3
+
+
+def test_angular_momentum_to_round_off_in_an_open_box():
+    """Pair forces are central, so L is exact without periodic images (which exert torques)."""
+    from hydrotools.sph.ics import gresho
+
+    prm = SPHParams(dim=2, box=(1.0, 1.0, 1.0), periodic=False, n_ngb=20.0)
+    p = gresho(24, prm)
+    compute_forces(p, prm)
+    L0 = conserved(p, prm)["angular_momentum_z"]
+    P0 = conserved(p, prm)
+    for _ in range(20):
+        kdk_step(p, prm, courant_step(p, prm))
+    c = conserved(p, prm)
+    assert abs(c["angular_momentum_z"] / L0 - 1) < 1e-10
+    scale = np.sum(p.mass * np.abs(p.vel).sum(axis=1))
+    assert abs(c["momentum_x"] - P0["momentum_x"]) < 1e-12 * scale
+    assert abs(c["momentum_y"] - P0["momentum_y"]) < 1e-12 * scale
