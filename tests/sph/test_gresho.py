@@ -31,7 +31,7 @@ def l1_vphi(tmp_path, balsara):
 def test_balsara_switch_slows_the_decay(tmp_path):
     with_switch = l1_vphi(tmp_path, True)
     without = l1_vphi(tmp_path, False)
-    # measured at 32^2, t = 0.5: ~0.10 with the switch, ~0.17 without (64^2, t = 1: 0.128 / 0.191)
+    # measured at 32^2, t = 0.5: 0.094 with the switch, 0.142 without (64^2, t = 1: 0.128 / 0.191)
     assert with_switch < 0.8 * without
     assert with_switch < 0.15
 
