@@ -18,6 +18,7 @@ Balsara switch, (div v)_i = -(1/rho_i) sum_j m_j v_ij . grad_i W_ij(H_i) and
 import numba
 import numpy as np
 
+from hydrotools.errors import ConvergenceError
 from hydrotools.sph.kernels import kernel_values
 from hydrotools.sph.neighbours import CellGrid, neighbour_cells, separation
 
@@ -27,20 +28,17 @@ _VOLUME = np.array([2.0, np.pi, 4.0 * np.pi / 3.0])
 H_RTOL = 1e-9
 MAX_ITER = 100
 # status codes
-OK, NEED_BIGGER_CELLS, NOT_CONVERGED = 0, 1, 2
+OK, TOO_LARGE, NOT_CONVERGED = 0, 1, 2
 
 
 @numba.njit(inline="always", **_JIT)
-def _gather(
-    i, H, pos, mass, kernel, dim, lo, cell_len, ncell, length, periodic, order, start, cells
-):
+def _gather(i, H, pos, mass, kernel, dim, lo, cell_len, ncell, length, periodic, order, start):
     """rho_i and d rho_i / d H at trial support radius H."""
-    nc = neighbour_cells(pos[i], lo, cell_len, ncell, periodic, cells)
+    cells = neighbour_cells(pos[i], H, lo, cell_len, ncell, periodic)
     H2 = H * H
     rho = 0.0
     drho = 0.0
-    for m in range(nc):
-        c = cells[m]
+    for c in cells:
         for s in range(start[c], start[c + 1]):
             j = order[s]
             _, _, _, r2 = separation(pos[i], pos[j], length, periodic)
@@ -57,7 +55,6 @@ def density_loop(
     vel,
     mass,
     H,
-    active,
     n_ngb,
     kernel,
     dim,
@@ -68,7 +65,7 @@ def density_loop(
     periodic,
     order,
     start,
-    cell_size,
+    H_max,
     rho,
     f_grad,
     div_v,
@@ -76,17 +73,14 @@ def density_loop(
     n_found,
     status,
 ):
-    """Solve the smoothing-length constraint for every ``active`` particle (in parallel).
+    """Solve the smoothing-length constraint for every particle (in parallel).
 
-    ``H`` is both the starting guess and the result. A particle whose H would outgrow
-    ``cell_size`` stops with status NEED_BIGGER_CELLS (the caller rebuilds the cells and
-    calls again for those); NOT_CONVERGED after ``MAX_ITER`` iterations.
+    ``H`` is both the starting guess and the result. A particle whose H would exceed
+    ``H_max`` (half a periodic box) stops with status TOO_LARGE; NOT_CONVERGED after
+    ``MAX_ITER`` iterations.
     """
     V = _VOLUME[dim - 1]
     for i in numba.prange(pos.shape[0]):
-        if not active[i]:
-            continue
-        cells = np.empty(27, dtype=np.int64)
         target = n_ngb * mass[i]
         h = H[i]
         lo_h = 0.0
@@ -94,20 +88,7 @@ def density_loop(
         st = NOT_CONVERGED
         for _ in range(MAX_ITER):
             r, dr = _gather(
-                i,
-                h,
-                pos,
-                mass,
-                kernel,
-                dim,
-                lo,
-                cell_len,
-                ncell,
-                length,
-                periodic,
-                order,
-                start,
-                cells,
+                i, h, pos, mass, kernel, dim, lo, cell_len, ncell, length, periodic, order, start
             )
             g = V * h**dim * r - target
             dg = V * (dim * h ** (dim - 1) * r + h**dim * dr)
@@ -122,17 +103,18 @@ def density_loop(
                 h = h_new
                 st = OK
                 break
-            if h_new > cell_size:
-                h = cell_size if h < cell_size else h
-                st = NEED_BIGGER_CELLS
-                break
+            if h_new > H_max:
+                if h >= H_max:  # even half the box holds too little mass
+                    st = TOO_LARGE
+                    break
+                h_new = H_max
             h = h_new
         H[i] = h
         status[i] = st
         if st != OK:
             continue
         # final gather at the converged H: rho, grad-h factor, div/curl of v, neighbour count
-        nc = neighbour_cells(pos[i], lo, cell_len, ncell, periodic, cells)
+        cells = neighbour_cells(pos[i], h, lo, cell_len, ncell, periodic)
         H2 = h * h
         r_sum = 0.0
         dr_sum = 0.0
@@ -141,8 +123,7 @@ def density_loop(
         cy = 0.0
         cz = 0.0
         k = 0
-        for m in range(nc):
-            c = cells[m]
+        for c in cells:
             for s in range(start[c], start[c + 1]):
                 j = order[s]
                 dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
@@ -168,6 +149,12 @@ def density_loop(
         n_found[i] = k
 
 
+def cell_size_for(H: np.ndarray) -> float:
+    """Cell side for a set of smoothing lengths: the 99th percentile, so that cells fit the
+    bulk and the rare large-H particles visit more cells instead of enlarging all of them."""
+    return float(np.quantile(H, 0.99))
+
+
 def compute_density(
     pos: np.ndarray,
     vel: np.ndarray,
@@ -179,7 +166,6 @@ def compute_density(
     lo: np.ndarray,
     length: np.ndarray,
     periodic: bool,
-    max_rebuilds: int = 20,
 ) -> dict[str, np.ndarray]:
     """Densities, smoothing lengths and grad-h factors of all particles.
 
@@ -206,55 +192,43 @@ def compute_density(
     ConvergenceError
         If some H does not converge, or needs more than half a periodic box.
     """
-    from hydrotools.errors import ConvergenceError
-
     n = pos.shape[0]
     H = np.array(H, dtype=np.float64)
     rho, f, div, curl = (np.zeros(n) for _ in range(4))
     n_found = np.zeros(n, dtype=np.int64)
-    status = np.full(n, NEED_BIGGER_CELLS, dtype=np.int64)
-    cell_size = 1.5 * float(H.max())
-    half_box = 0.5 * float(np.min(length[:dim])) if periodic else np.inf
-    for _ in range(max_rebuilds):
-        active = status != OK
-        cell_size = min(cell_size, half_box * (1 - 1e-12))
-        grid = CellGrid(pos, dim, lo, length, periodic, cell_size)
-        density_loop(
-            pos,
-            vel,
-            mass,
-            H,
-            active,
-            n_ngb,
-            kernel,
-            dim,
-            grid.lo,
-            grid.cell_len,
-            grid.ncell,
-            grid.length,
-            grid.periodic,
-            grid.order,
-            grid.cell_start,
-            cell_size,
-            rho,
-            f,
-            div,
-            curl,
-            n_found,
-            status,
+    status = np.zeros(n, dtype=np.int64)
+    half_box = 0.5 * float(np.min(length[:dim])) * (1 - 1e-12) if periodic else np.inf
+    grid = CellGrid(pos, dim, lo, length, periodic, min(cell_size_for(H), half_box))
+    density_loop(
+        pos,
+        vel,
+        mass,
+        H,
+        n_ngb,
+        kernel,
+        dim,
+        grid.lo,
+        grid.cell_len,
+        grid.ncell,
+        grid.length,
+        grid.periodic,
+        grid.order,
+        grid.cell_start,
+        half_box,
+        rho,
+        f,
+        div,
+        curl,
+        n_found,
+        status,
+    )
+    if np.any(status == TOO_LARGE):
+        k = int(np.argmax(status == TOO_LARGE))
+        raise ConvergenceError(
+            f"particle {k} needs a smoothing length above half the periodic box "
+            f"({half_box:.6g}); use more particles or fewer neighbours"
         )
-        if np.all(status == OK):
-            return {"H": H, "rho": rho, "f_grad": f, "div_v": div, "curl_v": curl, "n_ngb": n_found}
-        if np.any(status == NOT_CONVERGED):
-            k = int(np.argmax(status == NOT_CONVERGED))
-            raise ConvergenceError(
-                f"smoothing length of particle {k} did not converge (H = {H[k]!r})"
-            )
-        if cell_size >= half_box * (1 - 1e-9):
-            k = int(np.argmax(status == NEED_BIGGER_CELLS))
-            raise ConvergenceError(
-                f"particle {k} needs a smoothing length above half the periodic box "
-                f"({half_box!r}); use more particles or fewer neighbours"
-            )
-        cell_size *= 1.5
-    raise ConvergenceError("smoothing lengths kept outgrowing the cells")
+    if np.any(status == NOT_CONVERGED):
+        k = int(np.argmax(status == NOT_CONVERGED))
+        raise ConvergenceError(f"smoothing length of particle {k} did not converge (H = {H[k]!r})")
+    return {"H": H, "rho": rho, "f_grad": f, "div_v": div, "curl_v": curl, "n_ngb": n_found}

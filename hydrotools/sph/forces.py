@@ -45,6 +45,58 @@ ENERGY = 1
 FORMULATIONS = {"entropy": ENTROPY, "energy": ENERGY}
 
 
+@numba.njit(inline="always", **_JIT)
+def _pair(
+    i,
+    j,
+    dx,
+    dy,
+    dz,
+    r2,
+    vel,
+    mass,
+    H,
+    rho,
+    P,
+    c,
+    f_grad,
+    balsara,
+    kernel,
+    dim,
+    visc,
+    alpha,
+    beta_visc,
+    eps_visc,
+):
+    """Contributions of neighbour j to particle i: (fac, visc_heat, pdv, v_sig) where the
+    acceleration is -fac (x_i - x_j)."""
+    r = np.sqrt(r2)
+    Hi = H[i]
+    Hj = H[j]
+    _, dWi, _ = kernel_values(kernel, dim, r, Hi)
+    _, dWj, _ = kernel_values(kernel, dim, r, Hj)
+    vx = vel[i, 0] - vel[j, 0]
+    vy = vel[i, 1] - vel[j, 1]
+    vz = vel[i, 2] - vel[j, 2]
+    w = (vx * dx + vy * dy + vz * dz) / r
+    pi_term = f_grad[i] * P[i] / (rho[i] * rho[i])
+    pj_term = f_grad[j] * P[j] / (rho[j] * rho[j])
+    pi_visc = 0.0
+    vsig = c[i] + c[j] - 3.0 * min(w, 0.0)
+    if w < 0.0:
+        rho_bar = 0.5 * (rho[i] + rho[j])
+        if visc == SIGNAL:
+            pi_visc = -0.5 * alpha * vsig * w / rho_bar
+        else:
+            h_bar = 0.25 * (Hi + Hj)  # the seed's h is H/2
+            mu = h_bar * w * r / (r2 + eps_visc * h_bar * h_bar)
+            pi_visc = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta_visc * mu * mu) / rho_bar
+        pi_visc *= 0.5 * (balsara[i] + balsara[j])
+    dW_bar = 0.5 * (dWi + dWj)
+    fac = mass[j] * (pi_term * dWi + pj_term * dWj + pi_visc * dW_bar) / r
+    return fac, mass[j] * pi_visc * w * dW_bar, mass[j] * w * dWi, vsig
+
+
 @numba.njit(parallel=True, **_JIT)
 def force_loop(
     pos,
@@ -65,6 +117,8 @@ def force_loop(
     periodic,
     order,
     start,
+    H_cut,
+    big,
     visc,
     alpha,
     beta_visc,
@@ -78,64 +132,95 @@ def force_loop(
     """Accelerations ``acc`` (N, 3), thermal rates ``dthermal`` (dA/dt or du/dt) and maximum
     signal velocities ``v_sig`` of every particle (in parallel over particles).
 
-    ``balsara`` holds f^B_i (ones to switch it off). Cells must be at least max(H) wide.
+    Pairs interact when r_ij < max(H_i, H_j). Particle i searches the cells within
+    R_i = max(H_i, H_cut); the few particles with H > H_cut (``big``) are also checked
+    directly for pairs beyond R_i, so each pair is found exactly once. ``balsara`` holds f^B_i
+    (ones to switch it off).
     """
     for i in numba.prange(pos.shape[0]):
-        cells = np.empty(27, dtype=np.int64)
-        nc = neighbour_cells(pos[i], lo, cell_len, ncell, periodic, cells)
-        Hi = H[i]
-        pi_term = f_grad[i] * P[i] / (rho[i] * rho[i])
+        R = max(H[i], H_cut)
+        R2 = R * R
         ax = 0.0
         ay = 0.0
         az = 0.0
         visc_heat = 0.0
         pdv = 0.0
         vmax = c[i]
-        for m in range(nc):
-            cc = cells[m]
+        for cc in neighbour_cells(pos[i], R, lo, cell_len, ncell, periodic):
             for s in range(start[cc], start[cc + 1]):
                 j = order[s]
                 if j == i:
                     continue
                 dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
-                Hj = H[j]
-                Hmax = max(Hi, Hj)
-                if r2 >= Hmax * Hmax or r2 == 0.0:
+                Hmax = max(H[i], H[j])
+                if r2 >= Hmax * Hmax or r2 >= R2 or r2 == 0.0:
                     continue
-                r = np.sqrt(r2)
-                _, dWi, _ = kernel_values(kernel, dim, r, Hi)
-                _, dWj, _ = kernel_values(kernel, dim, r, Hj)
-                vx = vel[i, 0] - vel[j, 0]
-                vy = vel[i, 1] - vel[j, 1]
-                vz = vel[i, 2] - vel[j, 2]
-                w = (vx * dx + vy * dy + vz * dz) / r
-                pj_term = f_grad[j] * P[j] / (rho[j] * rho[j])
-                pi_visc = 0.0
-                vsig = c[i] + c[j] - 3.0 * min(w, 0.0)
-                if vsig > vmax:
-                    vmax = vsig
-                if w < 0.0:
-                    rho_bar = 0.5 * (rho[i] + rho[j])
-                    if visc == SIGNAL:
-                        pi_visc = -0.5 * alpha * vsig * w / rho_bar
-                    else:
-                        h_bar = 0.25 * (Hi + Hj)  # the seed's h is H/2
-                        mu = h_bar * w * r / (r2 + eps_visc * h_bar * h_bar)
-                        pi_visc = (
-                            -alpha * 0.5 * (c[i] + c[j]) * mu + beta_visc * mu * mu
-                        ) / rho_bar
-                    pi_visc *= 0.5 * (balsara[i] + balsara[j])
-                dW_bar = 0.5 * (dWi + dWj)
-                # scalar factor multiplying the unit vector e = (x_i - x_j) / r
-                fac = mass[j] * (pi_term * dWi + pj_term * dWj + pi_visc * dW_bar) / r
+                fac, vh, pd, vs = _pair(
+                    i,
+                    j,
+                    dx,
+                    dy,
+                    dz,
+                    r2,
+                    vel,
+                    mass,
+                    H,
+                    rho,
+                    P,
+                    c,
+                    f_grad,
+                    balsara,
+                    kernel,
+                    dim,
+                    visc,
+                    alpha,
+                    beta_visc,
+                    eps_visc,
+                )
                 ax -= fac * dx
                 ay -= fac * dy
                 az -= fac * dz
-                visc_heat += mass[j] * pi_visc * w * dW_bar
-                pdv += mass[j] * w * dWi
+                visc_heat += vh
+                pdv += pd
+                vmax = max(vmax, vs)
+        for j in big:
+            if j == i:
+                continue
+            dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
+            if r2 < R2 or r2 >= H[j] * H[j]:
+                continue
+            fac, vh, pd, vs = _pair(
+                i,
+                j,
+                dx,
+                dy,
+                dz,
+                r2,
+                vel,
+                mass,
+                H,
+                rho,
+                P,
+                c,
+                f_grad,
+                balsara,
+                kernel,
+                dim,
+                visc,
+                alpha,
+                beta_visc,
+                eps_visc,
+            )
+            ax -= fac * dx
+            ay -= fac * dy
+            az -= fac * dz
+            visc_heat += vh
+            pdv += pd
+            vmax = max(vmax, vs)
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
+        pi_term = f_grad[i] * P[i] / (rho[i] * rho[i])
         if formulation == ENTROPY:
             dthermal[i] = 0.5 * (gamma - 1.0) / rho[i] ** (gamma - 1.0) * visc_heat
         else:

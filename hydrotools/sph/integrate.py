@@ -20,7 +20,7 @@ import numpy as np
 
 from hydrotools.errors import InputError
 from hydrotools.sph import forces as F
-from hydrotools.sph.density import compute_density
+from hydrotools.sph.density import cell_size_for, compute_density
 from hydrotools.sph.kernels import CUBIC
 from hydrotools.sph.neighbours import CellGrid
 
@@ -196,7 +196,9 @@ def compute_forces(
         balsara = a / (a + dens["curl_v"] + 1e-4 * p.c / p.H)
     else:
         balsara = np.ones(p.n)
-    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, float(p.H.max()))
+    H_cut = cell_size_for(p.H)
+    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, H_cut)
+    big = np.nonzero(p.H > H_cut)[0]
     p.acc = np.zeros((p.n, 3))
     p.dthermal = np.zeros(p.n)
     p.v_sig = np.zeros(p.n)
@@ -219,6 +221,8 @@ def compute_forces(
         params.periodic,
         grid.order,
         grid.cell_start,
+        H_cut,
+        big,
         params.viscosity,
         params.alpha,
         params.beta,

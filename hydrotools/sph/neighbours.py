@@ -2,8 +2,10 @@
 
 Positions are always stored as (N, 3) arrays; in 1-D and 2-D the unused coordinates are zero
 and those axes get a single cell, so one code path serves every dimension. Particles are
-counting-sorted by cell (``order``, ``cell_start``); a neighbour query visits the 3^d cells
-around a particle's own. Periodic separations use the minimum image, which needs every search
+counting-sorted by cell (``order``, ``cell_start``); a query of radius R visits the cells
+within R (the 3^d around its own when R is at most a cell), so cells can be sized by the
+typical smoothing length and the few particles with a much larger one still find all their
+neighbours. Periodic separations use the minimum image, which needs every search
 radius below half the box; along an axis with fewer than three cells the particles share one
 cell (the minimum image then covers the wrap).
 """
@@ -26,7 +28,7 @@ class CellGrid:
         Box origin and size; for open boxes, anything enclosing the particles.
     periodic : bool
     cell_size : float
-        At least the largest search radius that will be used.
+        Target cell side (a typical search radius; larger radii visit more cells).
     """
 
     def __init__(
@@ -95,52 +97,49 @@ def separation(xi, xj, length, periodic):
 
 
 @numba.njit(inline="always", **_JIT)
-def neighbour_cells(x, lo, cell_len, ncell, periodic, out):
-    """Fill ``out`` (27,) with the cells around position ``x``; return how many."""
-    c = np.empty(3, dtype=np.int64)
-    for d in range(3):
-        k = int((x[d] - lo[d]) / cell_len[d])
-        c[d] = min(max(k, 0), ncell[d] - 1)
-    n = 0
-    for a in range(-1, 2):
-        if ncell[0] == 1 and a != 0:
-            continue
-        ia = c[0] + a
-        if ia < 0 or ia >= ncell[0]:
-            if not periodic:
-                continue
-            ia %= ncell[0]
-        for b in range(-1, 2):
-            if ncell[1] == 1 and b != 0:
-                continue
-            ib = c[1] + b
-            if ib < 0 or ib >= ncell[1]:
-                if not periodic:
-                    continue
-                ib %= ncell[1]
-            for e in range(-1, 2):
-                if ncell[2] == 1 and e != 0:
-                    continue
-                ie = c[2] + e
-                if ie < 0 or ie >= ncell[2]:
-                    if not periodic:
-                        continue
-                    ie %= ncell[2]
-                out[n] = (ia * ncell[1] + ib) * ncell[2] + ie
-                n += 1
-    return n
+def _axis_range(x, lo, cell_len, n, radius, periodic):
+    """First cell and number of cells along one axis covering [x - radius, x + radius]."""
+    if n == 1:
+        return 0, 1
+    c = min(max(int((x - lo) / cell_len), 0), n - 1)
+    k = int(np.ceil(radius / cell_len))
+    if periodic:
+        width = min(2 * k + 1, n)
+        return c - k, width
+    first = max(c - k, 0)
+    last = min(c + k, n - 1)
+    return first, last - first + 1
+
+
+@numba.njit(inline="always", **_JIT)
+def neighbour_cells(x, radius, lo, cell_len, ncell, periodic):
+    """Indices of every cell within ``radius`` of ``x`` (3^d cells when radius <= cell size).
+
+    With periodic wrapping each cell appears once even when the radius spans the whole axis.
+    """
+    a0, na = _axis_range(x[0], lo[0], cell_len[0], ncell[0], radius, periodic)
+    b0, nb = _axis_range(x[1], lo[1], cell_len[1], ncell[1], radius, periodic)
+    e0, ne = _axis_range(x[2], lo[2], cell_len[2], ncell[2], radius, periodic)
+    out = np.empty(na * nb * ne, dtype=np.int64)
+    m = 0
+    for a in range(a0, a0 + na):
+        ia = a % ncell[0]
+        for b in range(b0, b0 + nb):
+            ib = b % ncell[1]
+            for e in range(e0, e0 + ne):
+                out[m] = (ia * ncell[1] + ib) * ncell[2] + e % ncell[2]
+                m += 1
+    return out
 
 
 @numba.njit(parallel=True, **_JIT)
 def count_neighbours(pos, radius, lo, cell_len, ncell, length, periodic, order, start, out):
     """Number of particles j (including i) with |x_i - x_j| < radius[i] (for tests)."""
     for i in numba.prange(pos.shape[0]):
-        cells = np.empty(27, dtype=np.int64)
-        nc = neighbour_cells(pos[i], lo, cell_len, ncell, periodic, cells)
+        cells = neighbour_cells(pos[i], radius[i], lo, cell_len, ncell, periodic)
         r2max = radius[i] * radius[i]
         k = 0
-        for m in range(nc):
-            c = cells[m]
+        for c in cells:
             for s in range(start[c], start[c + 1]):
                 j = order[s]
                 _, _, _, r2 = separation(pos[i], pos[j], length, periodic)

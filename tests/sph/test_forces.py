@@ -1,0 +1,87 @@
+"""The force loop against a direct O(N^2) evaluation of the same equations."""
+
+import numpy as np
+import pytest
+
+from hydrotools.sph.forces import ENERGY, ENTROPY, MONAGHAN, SIGNAL
+from hydrotools.sph.integrate import Particles, SPHParams, compute_forces
+from hydrotools.sph.kernels import CUBIC, kernel_values
+
+
+def direct(p, prm, f_grad, balsara):
+    """The momentum and entropy equations of hydrotools.sph.forces, pair by pair in Python."""
+    n = p.n
+    acc = np.zeros((n, 3))
+    dA = np.zeros(n)
+    du = np.zeros(n)
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            d = p.pos[i] - p.pos[j]
+            d[: prm.dim] -= prm.length[: prm.dim] * np.rint(d[: prm.dim] / prm.length[: prm.dim])
+            r = np.sqrt(d @ d)
+            if r >= max(p.H[i], p.H[j]):
+                continue
+            dWi = kernel_values(CUBIC, prm.dim, r, p.H[i])[1]
+            dWj = kernel_values(CUBIC, prm.dim, r, p.H[j])[1]
+            v = p.vel[i] - p.vel[j]
+            w = v @ d / r
+            Pi = 0.0
+            if w < 0:
+                rb = 0.5 * (p.rho[i] + p.rho[j])
+                if prm.viscosity == SIGNAL:
+                    Pi = -0.5 * prm.alpha * (p.c[i] + p.c[j] - 3 * w) * w / rb
+                else:
+                    hb = 0.25 * (p.H[i] + p.H[j])
+                    mu = hb * w * r / (r * r + prm.eps * hb * hb)
+                    Pi = (-prm.alpha * 0.5 * (p.c[i] + p.c[j]) * mu + prm.beta * mu * mu) / rb
+                Pi *= 0.5 * (balsara[i] + balsara[j])
+            dWb = 0.5 * (dWi + dWj)
+            ti = f_grad[i] * p.P[i] / p.rho[i] ** 2
+            tj = f_grad[j] * p.P[j] / p.rho[j] ** 2
+            acc[i] -= p.mass[j] * (ti * dWi + tj * dWj + Pi * dWb) * d / r
+            dA[i] += 0.5 * (prm.gamma - 1) / p.rho[i] ** (prm.gamma - 1) * p.mass[j] * Pi * w * dWb
+            du[i] += ti * p.mass[j] * w * dWi + 0.5 * p.mass[j] * Pi * w * dWb
+    return acc, dA, du
+
+
+@pytest.mark.parametrize("viscosity", [SIGNAL, MONAGHAN])
+@pytest.mark.parametrize("formulation", [ENTROPY, ENERGY])
+def test_force_loop_matches_direct_sum(viscosity, formulation):
+    rng = np.random.default_rng(3)
+    n = 400
+    pos = np.zeros((n, 3))
+    # a density gradient and a dense clump, so H varies by ~3x and some pairs exist only
+    # through the larger of the two smoothing lengths
+    pos[:, :3] = rng.random((n, 3)) ** np.array([1.0, 1.6, 1.0])
+    pos[:40] = 0.5 + 0.05 * rng.standard_normal((40, 3))
+    pos %= 1.0
+    prm = SPHParams(dim=3, n_ngb=32.0, viscosity=viscosity, formulation=formulation, balsara=True)
+    vel = rng.standard_normal((n, 3))
+    p = Particles(
+        pos,
+        vel,
+        rng.uniform(0.5, 1.5, n) / n,
+        rng.uniform(0.5, 2.0, n),
+        np.full(n, 0.15),
+        np.arange(1, n + 1),
+    )
+    compute_forces(p, prm)
+    assert p.H.max() / p.H.min() > 2.5
+    from hydrotools.sph.density import compute_density
+
+    dens = compute_density(p.pos, p.vel, p.mass, p.H, prm.n_ngb, CUBIC, 3, prm.lo, prm.length, True)
+    a = np.abs(dens["div_v"])
+    balsara = a / (a + dens["curl_v"] + 1e-4 * p.c / p.H)
+    acc, dA, du = direct(p, prm, dens["f_grad"], balsara)
+    # same sums in a different order: agreement to ~1e-12 of the largest term
+    scale = np.abs(acc).max()
+    np.testing.assert_allclose(p.acc, acc, atol=1e-10 * scale)
+    want = dA if formulation == ENTROPY else du
+    np.testing.assert_allclose(p.dthermal, want, atol=1e-10 * np.abs(want).max())
+    # pairwise antisymmetry: total momentum change vanishes to round-off
+    assert (
+        np.abs((p.mass[:, None] * p.acc).sum(axis=0)).max()
+        < 1e-12 * (p.mass[:, None] * np.abs(p.acc)).sum()
+    )
