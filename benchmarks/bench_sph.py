@@ -5,8 +5,9 @@ rho = 1, A = 1, N_ngb = 48), best of ``--repeat`` after warm-ups on a small box:
 
 1. µs per particle-update of one full ``kdk_step`` (drift, densities with the h iteration,
    forces, kicks; dt from ``courant_step``) on 1 and 2 numba threads, and the neighbour counts;
-2. where the time goes (most threads): ``CellGrid`` builds, ``compute_density`` (its own grid
-   build included) from converged H and from the last step's H, ``force_loop``;
+2. where the time goes (most threads): the ``CellGrid`` builds, ``compute_density`` and
+   ``force_loop`` calls inside ``kdk_step`` (timed by wrapping them for a few steps), and a
+   separate ``compute_density`` started from converged H;
 3. bytes per particle: the slope of the peak RSS of fresh subprocesses (this script with
    ``--memory-probe N``) that build an N^3 box and step it once, at N = n/2 and n.
 
@@ -14,6 +15,7 @@ Run with ``make bench`` or ``.venv/bin/python benchmarks/bench_sph.py [--n N] [-
 """
 
 import argparse
+import contextlib
 import functools
 import os
 import platform
@@ -21,20 +23,26 @@ import resource
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from unittest import mock
 
 import numba
 import numpy as np
 
-from hydrotools.sph import forces as F
+from hydrotools.sph import density, forces, integrate
 from hydrotools.sph.density import compute_density
 from hydrotools.sph.ics import cubic_lattice
 from hydrotools.sph.integrate import Particles, SPHParams, compute_forces, courant_step, kdk_step
-from hydrotools.sph.neighbours import CellGrid
 
 PRM = SPHParams(dim=3, box=(1.0, 1.0, 1.0), n_ngb=48.0)
 REFERENCE = "SWIFT (GADGET-2 scheme, C + SIMD): 3.4 µs per particle-update per core"
 TARGETS = "targets: <= 3.5 µs/particle-update per core, <= 600 bytes/particle"
+PARTS = (  # (module, attribute, label) of the calls timed inside kdk_step
+    (density, "CellGrid", "(a) CellGrid in compute_density"),
+    (integrate, "CellGrid", "(a) CellGrid in compute_forces"),
+    (integrate, "compute_density", "(b) compute_density (its CellGrid incl.)"),
+    (forces, "force_loop", "(c) force_loop"),
+)
 RSS_UNIT = 1 if sys.platform == "darwin" else 1024  # ru_maxrss is in bytes on macOS, else KiB
 
 
@@ -73,53 +81,53 @@ def bench_step(p: Particles, repeat: int, threads: tuple[int, ...]) -> None:
     k = p.n_ngb
     print(f"box: {p.n:,} particles, neighbours mean {k.mean():.1f} min {k.min()} max {k.max()}")
     print(f"{'threads':>8}{'µs/update (wall)':>18}{'µs/update x cores':>19}{'speed-up':>10}")
-    base = None
+    us = {}
     for k in threads:
         numba.set_num_threads(k)
-        us = best_time(step(p), repeat) / p.n * 1e6
-        base = us if base is None else base
-        print(f"{k:>8}{us:>18.2f}{us * k:>19.2f}{base / us:>9.2f}x")
+        us[k] = best_time(step(p), repeat) / p.n * 1e6
+        print(f"{k:>8}{us[k]:>18.2f}{us[k] * k:>19.2f}{us[threads[0]] / us[k]:>9.2f}x")
+
+
+@contextlib.contextmanager
+def timed_parts(log: dict[str, float]) -> Iterator[None]:
+    """Add the wall time of every call of the step's parts (``PARTS``) to ``log`` while active."""
+
+    def wrap(fn: Callable, key: str) -> Callable:
+        def call(*args: object, **kwargs: object) -> object:
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            log[key] = log.get(key, 0.0) + time.perf_counter() - t0
+            return out
+
+        return call
+
+    with contextlib.ExitStack() as stack:
+        for mod, name, key in PARTS:
+            stack.enter_context(mock.patch.object(mod, name, wrap(getattr(mod, name), key)))
+        yield
 
 
 def bench_parts(p: Particles, repeat: int) -> None:
-    """Print µs per particle of the pieces of one step on the current thread count."""
-    H_prev = p.H.copy()
-    step(p)()
-    pos, vel, mass, A = p.pos, p.vel, p.mass, p.thermal
+    """Print µs per particle of the parts of one step (the fastest of ``repeat`` instrumented
+    steps) and of ``compute_density`` started from converged H, on the current threads."""
+    best: dict[str, float] = {"full kdk_step": np.inf}
+    for _ in range(repeat):
+        log: dict[str, float] = {}
+        with timed_parts(log):
+            log["full kdk_step"] = best_time(step(p), 1)
+        best = min(best, log, key=lambda d: d["full kdk_step"])
+    best = dict(sorted(best.items()))
+    inner = ("(b)", "(c)", "(a) CellGrid in compute_forces")
+    best["rest (full - (a) in forces - (b) - (c))"] = best["full kdk_step"] - sum(
+        x for k, x in best.items() if k.startswith(inner)
+    )
     args = (PRM.n_ngb, PRM.kernel, 3, PRM.lo, PRM.length, PRM.periodic)
-    dens = compute_density(pos, vel, mass, H_prev, *args)
-    rho, H = dens["rho"], dens["H"]
-    P = A * rho**PRM.gamma
-    c = np.sqrt(PRM.gamma * P / rho)
-    a = np.abs(dens["div_v"])
-    bal = a / (a + dens["curl_v"] + 1e-4 * c / H)
-    lo, L, per, hm = PRM.lo, PRM.length, PRM.periodic, float(H.max())
-    g = CellGrid(pos, 3, lo, L, per, hm)
-    out = (np.zeros((p.n, 3)), np.zeros(p.n), np.zeros(p.n))
-    den = functools.partial(compute_density, pos, vel, mass)
-
-    def forces() -> None:  # as in compute_forces
-        F.force_loop(
-            *(pos, vel, mass, H, rho, P, c, dens["f_grad"], bal, PRM.kernel, 3, g.lo),
-            *(g.cell_len, g.ncell, g.length, per, g.order, g.cell_start, PRM.viscosity),
-            *(PRM.alpha, PRM.beta, PRM.eps, PRM.gamma, PRM.formulation, *out),
-        )
-
-    parts = [
-        ("(a) CellGrid, density cells (1.5 H_max)", lambda: CellGrid(pos, 3, lo, L, per, 1.5 * hm)),
-        ("(a) CellGrid, force cells (H_max)", lambda: CellGrid(pos, 3, lo, L, per, hm)),
-        ("(b) compute_density from converged H", lambda: den(H, *args)),
-        ("(b) compute_density from last step's H", lambda: den(H_prev, *args)),
-        ("(c) force_loop", forces),
-        ("full kdk_step", step(p)),
-    ]
-    us = [best_time(call, repeat) / p.n * 1e6 for _, call in parts]
-    parts.append(("rest: full - (a) force - (b) last H - (c)", None))
-    us.append(us[5] - us[1] - us[3] - us[4])
-    print(f"breakdown on {numba.get_num_threads()} threads, best of {repeat}")
+    call = functools.partial(compute_density, p.pos, p.vel, p.mass, p.H, *args)
+    best["(b') compute_density from converged H"] = best_time(call, repeat)
+    print(f"breakdown on {numba.get_num_threads()} threads, best of {repeat} steps")
     print(f"{'part':<44}{'µs/particle':>12}{'of step':>9}")
-    for (name, _), x in zip(parts, us, strict=True):
-        print(f"{name:<44}{x:>12.3f}{x / us[5]:>9.0%}")
+    for name, t in best.items():
+        print(f"{name:<44}{t / p.n * 1e6:>12.3f}{t / best['full kdk_step']:>9.0%}")
 
 
 def probe(n: int) -> None:

@@ -1,0 +1,63 @@
+"""Sedov blast: a small run in CI (conservation, blast radius), SWIFT's snapshot read and
+compared with the same exact solution, and the 64^3 accuracy run (slow)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hydrotools.config import load_config
+from hydrotools.io import open_dataset
+from hydrotools.io.snapshots import read_snapshot
+from hydrotools.sph.config import SPHRunConfig
+from hydrotools.sph.diagnostics import compare
+from hydrotools.sph.simulation import run
+
+SHARED = Path(__file__).parents[3] / "shared" / "data"
+
+
+def sedov(tmp_path, n):
+    cfg = load_config(
+        SPHRunConfig,
+        None,
+        ["problem=sedov", "dim=3", f"resolution={n}", "t_end=0.05", "n_snapshots=1"],
+    )
+    run(cfg, tmp_path)
+    return compare(read_snapshot(tmp_path / "snapshot_000.hdf5"), "sedov"), open_dataset(
+        tmp_path / "diagnostics.nc"
+    )
+
+
+def test_small_sedov_conserves_and_expands(tmp_path):
+    res, diag = sedov(tmp_path, 16)
+    E = diag["total_energy"].values
+    assert abs(E[-1] / E[0] - 1) < 5e-3
+    mom = np.abs(diag[["momentum_x", "momentum_y", "momentum_z"]].to_array().values).max()
+    assert mom < 1e-12
+    # 16^3 smears the shell over ~2 spacings and bins are one spacing wide: peak within 20%
+    assert res["shock_radius_exact"] == pytest.approx(0.34747, rel=1e-4)
+    assert res["peak_radius"] == pytest.approx(0.34747, rel=0.20)
+    assert res["peak_density"] > 1.4
+
+
+def test_as_good_as_swift_at_the_same_resolution(tmp_path):
+    """SWIFT (GADGET-2 scheme) 16^3 Sedov at t = 0.05 against ours, both against the exact
+    solution: measured L1(rho) 0.328 (SWIFT) and 0.282 (ours), peak density 1.50 and 1.57."""
+    path = SHARED / "swift_sedov16_t0.05.hdf5"
+    if not path.exists():
+        pytest.skip("shared SWIFT snapshot not available")
+    swift = compare(read_snapshot(path), "sedov")
+    assert swift["time"] == pytest.approx(0.05)
+    ours, _ = sedov(tmp_path, 16)
+    assert ours["L1"]["rho"] < 1.1 * swift["L1"]["rho"]
+    assert ours["peak_density"] == pytest.approx(swift["peak_density"], rel=0.15)
+    assert ours["peak_radius"] == pytest.approx(swift["peak_radius"], abs=1.5 / 16)
+
+
+@pytest.mark.slow
+def test_sedov_64(tmp_path):
+    res, diag = sedov(tmp_path, 64)
+    assert res["peak_radius"] == pytest.approx(0.34747, rel=0.01)
+    assert res["peak_density"] >= 2.7
+    E = diag["total_energy"].values
+    assert abs(E[-1] / E[0] - 1) < 5e-3
