@@ -117,3 +117,51 @@ def compare_cmd(snapshot, problem, output, force, as_json):
 
         plot_sph_profiles(result, output)
         click.echo(f"wrote {output}")
+
+
+@sph.group("ic")
+def ic() -> None:
+    """Initial conditions."""
+
+
+@ic.command("glass")
+@click.option("--dim", type=click.IntRange(2, 3), default=3, show_default=True, help="Dimensions.")
+@click.option(
+    "--n",
+    "n_side",
+    type=click.IntRange(4, 256),
+    default=32,
+    show_default=True,
+    help="Particles per side.",
+)
+@click.option(
+    "--steps",
+    type=click.IntRange(1, 100000),
+    default=300,
+    show_default=True,
+    help="Relaxation steps.",
+)
+@click.option("--n-ngb", type=float, default=None, help="N_ngb (default: 48 in 3-D, 20 in 2-D).")
+@click.option("--seed", type=int, default=1, show_default=True, help="Random seed.")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="Glass file (HDF5).",
+)
+@click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
+def glass_cmd(dim, n_side, steps, n_ngb, seed, output, force):
+    """Relax random positions into a glass in the unit periodic box (reusable as ic_file)."""
+    from hydrotools.cli.common import prepare_output
+    from hydrotools.sph.ics import make_glass
+    from hydrotools.sph.integrate import SPHParams
+    from hydrotools.sph.simulation import write_glass
+
+    prepare_output(output, force)
+    prm = SPHParams(dim=dim, n_ngb=n_ngb or (48.0 if dim == 3 else 20.0))
+    with click.progressbar(length=steps, label=f"glass {n_side}^{dim}") as bar:
+        p = make_glass(n_side, prm, steps=steps, seed=seed, progress=lambda k: bar.update(1))
+    write_glass(p, prm, output, {"dim": dim, "n": n_side, "steps": steps, "seed": seed})
+    scatter = float(p.rho.std() / p.rho.mean())
+    click.echo(f"wrote {output}: {p.n} particles, density scatter {scatter:.3%}")

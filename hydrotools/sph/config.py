@@ -51,13 +51,17 @@ class SPHRunConfig:
     dt_min: float = param(
         1e-10, doc="time-step floor: a step below it stops the run", check=positive
     )
-    seed: int = param(1, doc="random seed (perturbations)")
+    ic_file: str = param("", doc="positions from a glass (hydrotools sph ic glass); sedov, gresho")
     scheme: SchemeConfig = section(SchemeConfig)
     units: UnitsConfig = section(UnitsConfig)
 
     def __post_init__(self) -> None:
         if self.gamma <= 1.0:
             raise ConfigError("gamma", f"must be > 1, got {self.gamma!r}")
+        if self.ic_file and self.problem == "sod":
+            raise ConfigError(
+                "ic_file", "the Sod tube is set up on lattices; use it with sedov or gresho"
+            )
         allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,)}[self.problem]
         if self.dim not in allowed:
             raise ConfigError(

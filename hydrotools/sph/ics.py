@@ -84,13 +84,19 @@ def _particles(
 
 
 def sedov(
-    n: int, params: SPHParams, E: float = 1.0, rho: float = 1.0, P0: float = 1e-6
+    n: int,
+    params: SPHParams,
+    E: float = 1.0,
+    rho: float = 1.0,
+    P0: float = 1e-6,
+    pos: np.ndarray | None = None,
 ) -> Particles:
-    """Sedov blast: an n^3 lattice in the unit periodic box, E deposited as thermal energy in
-    the particles within one smoothing length of the centre, weighted by the kernel."""
+    """Sedov blast: an n^3 lattice (or the positions ``pos``, e.g. a glass) in the unit
+    periodic box, E deposited as thermal energy in the particles within one smoothing length
+    of the centre, weighted by the kernel."""
     from hydrotools.sph.kernels import kernel_values
 
-    pos = _lattice_box(n, params)
+    pos = _lattice_box(n, params) if pos is None else np.array(pos, dtype=float)
     p = _particles(pos, rho, np.full(len(pos), P0), params)
     centre = 0.5 * np.asarray(params.box[:3])
     r = np.sqrt(((pos - centre) ** 2).sum(axis=1))
@@ -122,9 +128,9 @@ def gresho_state(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v, P
 
 
-def gresho(n: int, params: SPHParams) -> Particles:
-    """Gresho-Chan vortex on an n^2 lattice in the unit periodic box (rho = 1)."""
-    pos = _lattice_box(n, params)
+def gresho(n: int, params: SPHParams, pos: np.ndarray | None = None) -> Particles:
+    """Gresho-Chan vortex on an n^2 lattice (or at ``pos``) in the unit periodic box (rho = 1)."""
+    pos = _lattice_box(n, params) if pos is None else np.array(pos, dtype=float)
     d = pos[:, :2] - 0.5
     r = np.sqrt((d * d).sum(axis=1))
     v, P = gresho_state(r)
@@ -133,3 +139,39 @@ def gresho(n: int, params: SPHParams) -> Particles:
         vel[:, 0] = np.where(r > 0, -v * d[:, 1] / r, 0.0)
         vel[:, 1] = np.where(r > 0, v * d[:, 0] / r, 0.0)
     return _particles(pos, 1.0, P, params, vel)
+
+
+def make_glass(
+    n_side: int,
+    params: SPHParams,
+    steps: int = 300,
+    seed: int = 1,
+    progress=None,
+) -> Particles:
+    """A glass: random positions relaxed with the SPH forces of a uniform-entropy gas plus
+    velocity damping, until no lattice directions are left.
+
+    The gas has rho = 1 and P = 1 (so c ~ 1.3); each step is a Courant step, after which the
+    velocities are damped by exp(-dt / t_damp) with t_damp = 0.1 sound-crossing times of a
+    smoothing length. ``n_side^dim`` particles in the box of ``params``.
+    """
+    from hydrotools.sph.integrate import compute_forces, courant_step
+
+    rng = np.random.default_rng(seed)
+    d = params.dim
+    n = n_side**d
+    pos = np.zeros((n, 3))
+    pos[:, :d] = rng.random((n, d)) * np.asarray(params.box[:d])
+    p = _particles(pos, 1.0, np.ones(n), params)
+    compute_forces(p, params)
+    for k in range(steps):
+        dt = courant_step(p, params)
+        t_damp = 0.1 * float(np.median(p.H / p.c))
+        p.vel = (p.vel + p.acc * dt) * np.exp(-dt / t_damp)
+        p.pos[:, :d] = (p.pos[:, :d] + p.vel[:, :d] * dt) % np.asarray(params.box[:d])
+        compute_forces(p, params)
+        if progress is not None:
+            progress(k + 1)
+    p.vel[:] = 0.0
+    p.time = 0.0
+    return p

@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 
 from hydrotools.config import describe
-from hydrotools.errors import ConvergenceError, DataFileError
+from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset, write_dataset
 from hydrotools.io.snapshots import read_snapshot, write_snapshot
 from hydrotools.sph import forces as F
@@ -61,9 +61,20 @@ def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
     """Particles of the configured problem."""
     if cfg.problem == "sod":
         return ics.sod(cfg.resolution, prm, n_cross=cfg.cross_section)
+    pos = None
+    if cfg.ic_file:
+        snap = read_snapshot(cfg.ic_file)
+        if snap["dim"] != cfg.dim:
+            raise InputError(
+                f"ic_file {cfg.ic_file} is a {snap['dim']}-D glass; the run is {cfg.dim}-D"
+            )
+        pos = np.array(snap["gas"]["Coordinates"], dtype=float)
+        scale = np.ones(3)
+        scale[: cfg.dim] = prm.length[: cfg.dim] / np.asarray(snap["box"])[: cfg.dim]
+        pos *= scale
     if cfg.problem == "sedov":
-        return ics.sedov(cfg.resolution, prm)
-    return ics.gresho(cfg.resolution, prm)
+        return ics.sedov(cfg.resolution, prm, pos=pos)
+    return ics.gresho(cfg.resolution, prm, pos=pos)
 
 
 def snapshot_times(cfg: SPHRunConfig) -> np.ndarray:
@@ -92,6 +103,21 @@ def _gas(p: Particles, prm: SPHParams) -> dict[str, np.ndarray]:
         "SignalVelocity": p.v_sig,
         "NumberOfNeighbours": p.n_ngb,
     }
+
+
+def write_glass(p: Particles, prm: SPHParams, path: Path, parameters: dict) -> Path:
+    """Write a glass (or any particle set) as a snapshot usable as ``ic_file``."""
+    units = {"UnitLength_in_cm": 1.0, "UnitMass_in_g": 1.0, "UnitVelocity_in_cm_per_s": 1.0}
+    return write_snapshot(
+        path,
+        time=0.0,
+        box=prm.length,
+        periodic=prm.periodic,
+        dim=prm.dim,
+        units=units,
+        gas=_gas(p, prm),
+        parameters=parameters,
+    )
 
 
 def _units(cfg: SPHRunConfig) -> dict[str, float]:

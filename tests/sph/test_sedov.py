@@ -61,3 +61,35 @@ def test_sedov_64(tmp_path):
     assert res["peak_density"] >= 2.7
     E = diag["total_energy"].values
     assert abs(E[-1] / E[0] - 1) < 5e-3
+
+
+def test_glass_start_cures_particles_running_ahead(tmp_path):
+    """On a lattice, particles shoot ahead of the shell along lattice lines (24 of 4096 at
+    16^3 beyond 1.05 R with rho > 1.5); a glass start leaves ~1 (measured)."""
+    from click.testing import CliRunner
+
+    from hydrotools.cli import main
+
+    glass = tmp_path / "glass.hdf5"
+    r = CliRunner().invoke(
+        main, ["sph", "ic", "glass", "--n", "16", "--steps", "100", "-o", str(glass)]
+    )
+    assert r.exit_code == 0, r.output
+    lattice, _ = sedov(tmp_path / "lattice", 16)
+    cfg = load_config(
+        SPHRunConfig,
+        None,
+        [
+            "problem=sedov",
+            "dim=3",
+            "resolution=16",
+            "t_end=0.05",
+            "n_snapshots=1",
+            f"ic_file={glass}",
+        ],
+    )
+    run(cfg, tmp_path / "glass")
+    from_glass = compare(read_snapshot(tmp_path / "glass" / "snapshot_000.hdf5"), "sedov")
+    assert lattice["ahead_of_shock"] >= 10
+    assert from_glass["ahead_of_shock"] <= lattice["ahead_of_shock"] // 4
+    assert from_glass["L1"]["rho"] < lattice["L1"]["rho"]
