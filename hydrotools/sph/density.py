@@ -32,21 +32,38 @@ OK, TOO_LARGE, NOT_CONVERGED = 0, 1, 2
 
 
 @numba.njit(inline="always", **_JIT)
-def _gather(i, H, pos, mass, kernel, dim, lo, cell_len, ncell, length, periodic, order, start):
-    """rho_i and d rho_i / d H at trial support radius H."""
+def _gather(i, H, pos, vel, mass, kernel, dim, lo, cell_len, ncell, length, periodic, order, start):
+    """Sums over the neighbours within H of particle i: rho, d rho/dH, the div v and curl v
+    sums (before the 1/rho factor) and the neighbour count."""
     cells = neighbour_cells(pos[i], H, lo, cell_len, ncell, periodic)
     H2 = H * H
     rho = 0.0
     drho = 0.0
+    dv = 0.0
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    k = 0
     for c in cells:
         for s in range(start[c], start[c + 1]):
             j = order[s]
-            _, _, _, r2 = separation(pos[i], pos[j], length, periodic)
+            dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
             if r2 < H2:
-                W, _, dWdH = kernel_values(kernel, dim, np.sqrt(r2), H)
+                rr = np.sqrt(r2)
+                W, dWdr, dWdH = kernel_values(kernel, dim, rr, H)
                 rho += mass[j] * W
                 drho += mass[j] * dWdH
-    return rho, drho
+                k += 1
+                if rr > 0.0:
+                    gfac = mass[j] * dWdr / rr  # grad_i W = dWdr * (x_i - x_j) / r
+                    vx = vel[i, 0] - vel[j, 0]
+                    vy = vel[i, 1] - vel[j, 1]
+                    vz = vel[i, 2] - vel[j, 2]
+                    dv += gfac * (vx * dx + vy * dy + vz * dz)
+                    cx += gfac * (vy * dz - vz * dy)
+                    cy += gfac * (vz * dx - vx * dz)
+                    cz += gfac * (vx * dy - vy * dx)
+    return rho, drho, dv, cx, cy, cz, k
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -75,9 +92,10 @@ def density_loop(
 ):
     """Solve the smoothing-length constraint for every particle (in parallel).
 
-    ``H`` is both the starting guess and the result. A particle whose H would exceed
-    ``H_max`` (half a periodic box) stops with status TOO_LARGE; NOT_CONVERGED after
-    ``MAX_ITER`` iterations.
+    ``H`` is both the starting guess and the result. Every Newton iteration gathers all the
+    sums, so the one at the accepted H is also the final one (no extra pass). A particle whose
+    H would exceed ``H_max`` (half a periodic box) stops with status TOO_LARGE;
+    NOT_CONVERGED after ``MAX_ITER`` iterations.
     """
     V = _VOLUME[dim - 1]
     for i in numba.prange(pos.shape[0]):
@@ -86,9 +104,24 @@ def density_loop(
         lo_h = 0.0
         hi_h = np.inf
         st = NOT_CONVERGED
+        r = dr = dv = cx = cy = cz = 0.0
+        k = 0
         for _ in range(MAX_ITER):
-            r, dr = _gather(
-                i, h, pos, mass, kernel, dim, lo, cell_len, ncell, length, periodic, order, start
+            r, dr, dv, cx, cy, cz, k = _gather(
+                i,
+                h,
+                pos,
+                vel,
+                mass,
+                kernel,
+                dim,
+                lo,
+                cell_len,
+                ncell,
+                length,
+                periodic,
+                order,
+                start,
             )
             g = V * h**dim * r - target
             dg = V * (dim * h ** (dim - 1) * r + h**dim * dr)
@@ -100,8 +133,7 @@ def density_loop(
             if not (lo_h < h_new < hi_h):
                 h_new = 1.26 * h if hi_h == np.inf else 0.5 * (lo_h + hi_h)
             if abs(h_new - h) <= H_RTOL * h:
-                h = h_new
-                st = OK
+                st = OK  # accept h: the sums above were gathered at it
                 break
             if h_new > H_max:
                 if h >= H_max:  # even half the box holds too little mass
@@ -113,39 +145,10 @@ def density_loop(
         status[i] = st
         if st != OK:
             continue
-        # final gather at the converged H: rho, grad-h factor, div/curl of v, neighbour count
-        cells = neighbour_cells(pos[i], h, lo, cell_len, ncell, periodic)
-        H2 = h * h
-        r_sum = 0.0
-        dr_sum = 0.0
-        dv = 0.0
-        cx = 0.0
-        cy = 0.0
-        cz = 0.0
-        k = 0
-        for c in cells:
-            for s in range(start[c], start[c + 1]):
-                j = order[s]
-                dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
-                if r2 < H2:
-                    rr = np.sqrt(r2)
-                    W, dWdr, dWdH = kernel_values(kernel, dim, rr, h)
-                    r_sum += mass[j] * W
-                    dr_sum += mass[j] * dWdH
-                    k += 1
-                    if rr > 0.0:
-                        gfac = mass[j] * dWdr / rr  # grad_i W = dWdr * (x_i - x_j) / r
-                        vx = vel[i, 0] - vel[j, 0]
-                        vy = vel[i, 1] - vel[j, 1]
-                        vz = vel[i, 2] - vel[j, 2]
-                        dv += gfac * (vx * dx + vy * dy + vz * dz)
-                        cx += gfac * (vy * dz - vz * dy)
-                        cy += gfac * (vz * dx - vx * dz)
-                        cz += gfac * (vx * dy - vy * dx)
-        rho[i] = r_sum
-        f_grad[i] = 1.0 / (1.0 + h * dr_sum / (dim * r_sum))
-        div_v[i] = -dv / r_sum
-        curl_v[i] = np.sqrt(cx * cx + cy * cy + cz * cz) / r_sum
+        rho[i] = r
+        f_grad[i] = 1.0 / (1.0 + h * dr / (dim * r))
+        div_v[i] = -dv / r
+        curl_v[i] = np.sqrt(cx * cx + cy * cy + cz * cz) / r
         n_found[i] = k
 
 

@@ -99,6 +99,8 @@ class Particles:
     dthermal: np.ndarray = dataclasses.field(default=None, repr=False)
     v_sig: np.ndarray = dataclasses.field(default=None, repr=False)
     n_ngb: np.ndarray = dataclasses.field(default=None, repr=False)
+    f_grad: np.ndarray = dataclasses.field(default=None, repr=False)
+    balsara: np.ndarray = dataclasses.field(default=None, repr=False)
 
     @property
     def n(self) -> int:
@@ -196,6 +198,8 @@ def compute_forces(
         balsara = a / (a + dens["curl_v"] + 1e-4 * p.c / p.H)
     else:
         balsara = np.ones(p.n)
+    p.f_grad = dens["f_grad"]
+    p.balsara = balsara
     H_cut = cell_size_for(p.H)
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, H_cut)
     big = np.nonzero(p.H > H_cut)[0]

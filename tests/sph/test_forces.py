@@ -69,12 +69,7 @@ def test_force_loop_matches_direct_sum(viscosity, formulation):
     )
     compute_forces(p, prm)
     assert p.H.max() / p.H.min() > 2.5
-    from hydrotools.sph.density import compute_density
-
-    dens = compute_density(p.pos, p.vel, p.mass, p.H, prm.n_ngb, CUBIC, 3, prm.lo, prm.length, True)
-    a = np.abs(dens["div_v"])
-    balsara = a / (a + dens["curl_v"] + 1e-4 * p.c / p.H)
-    acc, dA, du = direct(p, prm, dens["f_grad"], balsara)
+    acc, dA, du = direct(p, prm, p.f_grad, p.balsara)
     # same sums in a different order: agreement to ~1e-12 of the largest term
     scale = np.abs(acc).max()
     np.testing.assert_allclose(p.acc, acc, atol=1e-10 * scale)
