@@ -7,3 +7,7 @@ cooling:
   plot_nH: [1.0e-4, 1.0]
 sfr:
   config: configs/sh03.yaml
+sph:
+  runs:                      # run name -> SPH config (its `problem` picks the exact solution)
+    sod1d: configs/sph/sod1d.yaml
+    gresho2d: configs/sph/gresho_small.yaml

@@ -116,7 +116,7 @@ def compare_cmd(snapshot, problem, output, force, as_json):
         from hydrotools.plotting import plot_sph_profiles
 
         plot_sph_profiles(result, output)
-        click.echo(f"wrote {output}")
+        click.echo(f"wrote {output}", err=as_json)  # keep stdout pure JSON with --json
 
 
 @sph.group("ic")

@@ -35,7 +35,15 @@ def test_dry_run_plans_every_cooling_job(tmp_path):
     r = dry_run(tmp_path)
     assert r.returncode == 0, r.stderr + r.stdout
     out = r.stdout + r.stderr
-    for rule in ("cooling_table", "cooling_plot", "cooling_parcel", "sfr_dataset", "sfr_plot"):
+    for rule in (
+        "cooling_table",
+        "cooling_plot",
+        "cooling_parcel",
+        "sfr_dataset",
+        "sfr_plot",
+        "sph_run",
+        "sph_compare",
+    ):
         assert rule in out
 
 
@@ -87,3 +95,7 @@ def test_default_pipeline_end_to_end(tmp_path):
     assert (tmp_path / "results" / "cooling" / "curve_treecool.png").stat().st_size > 10_000
     for kind in ("eos", "kennicutt", "evolve"):
         assert (tmp_path / "results" / "sfr" / f"{kind}.png").stat().st_size > 10_000
+    import json
+
+    sod = json.loads((tmp_path / "results" / "sph" / "sod1d_compare.json").read_text())
+    assert sod["L1"]["rho"] < 0.008

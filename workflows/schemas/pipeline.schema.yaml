@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: hydrotools default pipeline config (configs/pipeline.yaml)
 type: object
 additionalProperties: false
-required: [results, cooling, sfr]
+required: [results, cooling, sfr, sph]
 properties:
   results:
     type: string
@@ -37,3 +37,12 @@ properties:
       config:
         type: string
         description: SH03 config file passed to every sfr command
+  sph:
+    type: object
+    additionalProperties: false
+    required: [runs]
+    properties:
+      runs:
+        type: object
+        description: problem name (sod1d, gresho2d, sedov3d, ...) -> SPH run config
+        additionalProperties: {type: string}
