@@ -130,11 +130,11 @@ def density_loop(
             else:
                 hi_h = h
             h_new = h - g / dg if dg > 0.0 else 2.0 * h
-            if not (lo_h < h_new < hi_h):
-                h_new = 1.26 * h if hi_h == np.inf else 0.5 * (lo_h + hi_h)
             if abs(h_new - h) <= H_RTOL * h:
                 st = OK  # accept h: the sums above were gathered at it
                 break
+            if not (lo_h < h_new < hi_h):
+                h_new = 1.26 * h if hi_h == np.inf else 0.5 * (lo_h + hi_h)
             if h_new > H_max:
                 if h >= H_max:  # even half the box holds too little mass
                     st = TOO_LARGE

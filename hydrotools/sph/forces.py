@@ -118,7 +118,11 @@ def force_loop(
     order,
     start,
     H_cut,
-    big,
+    big_cell_len,
+    big_ncell,
+    big_order,
+    big_start,
+    H_big,
     visc,
     alpha,
     beta_visc,
@@ -133,9 +137,10 @@ def force_loop(
     signal velocities ``v_sig`` of every particle (in parallel over particles).
 
     Pairs interact when r_ij < max(H_i, H_j). Particle i searches the cells within
-    R_i = max(H_i, H_cut); the few particles with H > H_cut (``big``) are also checked
-    directly for pairs beyond R_i, so each pair is found exactly once. ``balsara`` holds f^B_i
-    (ones to switch it off).
+    R_i = max(H_i, H_cut); the few particles with H > H_cut sit in a second, coarser grid
+    (cells of side H_big = their largest H; ``big_order`` holds global indices) that each
+    particle searches for pairs beyond R_i, so each pair is found exactly once in O(N).
+    ``balsara`` holds f^B_i (ones to switch it off).
     """
     for i in numba.prange(pos.shape[0]):
         R = max(H[i], H_cut)
@@ -183,40 +188,42 @@ def force_loop(
                 visc_heat += vh
                 pdv += pd
                 vmax = max(vmax, vs)
-        for j in big:
-            if j == i:
-                continue
-            dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
-            if r2 < R2 or r2 >= H[j] * H[j]:
-                continue
-            fac, vh, pd, vs = _pair(
-                i,
-                j,
-                dx,
-                dy,
-                dz,
-                r2,
-                vel,
-                mass,
-                H,
-                rho,
-                P,
-                c,
-                f_grad,
-                balsara,
-                kernel,
-                dim,
-                visc,
-                alpha,
-                beta_visc,
-                eps_visc,
-            )
-            ax -= fac * dx
-            ay -= fac * dy
-            az -= fac * dz
-            visc_heat += vh
-            pdv += pd
-            vmax = max(vmax, vs)
+        for cb in neighbour_cells(pos[i], H_big, lo, big_cell_len, big_ncell, periodic):
+            for sb in range(big_start[cb], big_start[cb + 1]):
+                j = big_order[sb]
+                if j == i:
+                    continue
+                dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
+                if r2 < R2 or r2 >= H[j] * H[j]:
+                    continue
+                fac, vh, pd, vs = _pair(
+                    i,
+                    j,
+                    dx,
+                    dy,
+                    dz,
+                    r2,
+                    vel,
+                    mass,
+                    H,
+                    rho,
+                    P,
+                    c,
+                    f_grad,
+                    balsara,
+                    kernel,
+                    dim,
+                    visc,
+                    alpha,
+                    beta_visc,
+                    eps_visc,
+                )
+                ax -= fac * dx
+                ay -= fac * dy
+                az -= fac * dz
+                visc_heat += vh
+                pdv += pd
+                vmax = max(vmax, vs)
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az

@@ -203,6 +203,9 @@ def compute_forces(
     H_cut = cell_size_for(p.H)
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, H_cut)
     big = np.nonzero(p.H > H_cut)[0]
+    H_big = float(p.H[big].max()) if big.size else H_cut
+    big_grid = CellGrid(p.pos[big], params.dim, lo, length, params.periodic, H_big)
+    big_order = big[big_grid.order]
     p.acc = np.zeros((p.n, 3))
     p.dthermal = np.zeros(p.n)
     p.v_sig = np.zeros(p.n)
@@ -214,7 +217,7 @@ def compute_forces(
         p.rho,
         p.P,
         p.c,
-        dens["f_grad"],
+        p.f_grad,
         balsara,
         params.kernel,
         params.dim,
@@ -226,7 +229,11 @@ def compute_forces(
         grid.order,
         grid.cell_start,
         H_cut,
-        big,
+        big_grid.cell_len,
+        big_grid.ncell,
+        big_order,
+        big_grid.cell_start,
+        H_big,
         params.viscosity,
         params.alpha,
         params.beta,
