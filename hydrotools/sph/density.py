@@ -25,7 +25,8 @@ from hydrotools.sph.neighbours import CellGrid, neighbour_cells, separation
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 _VOLUME = np.array([2.0, np.pi, 4.0 * np.pi / 3.0])
 
-H_RTOL = 1e-9
+#: relative tolerance on H (SWIFT uses 1e-4): the constraint then holds to ~3e-6 in mass
+H_RTOL = 1e-6
 MAX_ITER = 100
 # status codes
 OK, TOO_LARGE, NOT_CONVERGED = 0, 1, 2

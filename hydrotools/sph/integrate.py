@@ -100,6 +100,7 @@ class Particles:
     v_sig: np.ndarray = dataclasses.field(default=None, repr=False)
     n_ngb: np.ndarray = dataclasses.field(default=None, repr=False)
     f_grad: np.ndarray = dataclasses.field(default=None, repr=False)
+    div_v: np.ndarray = dataclasses.field(default=None, repr=False)
     balsara: np.ndarray = dataclasses.field(default=None, repr=False)
 
     @property
@@ -199,6 +200,7 @@ def compute_forces(
     else:
         balsara = np.ones(p.n)
     p.f_grad = dens["f_grad"]
+    p.div_v = dens["div_v"]
     p.balsara = balsara
     H_cut = cell_size_for(p.H)
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, H_cut)
@@ -266,6 +268,9 @@ def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
         p.pos[:, : params.dim] = np.where(
             p.pos[:, : params.dim] >= L[: params.dim], 0.0, p.pos[:, : params.dim]
         )
+    # predict H from the continuity equation (H ~ rho^(-1/d), d ln rho/dt = -div v) so the
+    # density solve starts close to its answer
+    p.H = p.H * np.exp(np.clip(p.div_v * dt / params.dim, -0.2, 0.2))
     vel_pred = p.vel + p.acc * half
     thermal_pred = p.thermal + p.dthermal * half
     compute_forces(p, params, vel_pred, thermal_pred)

@@ -102,6 +102,7 @@ def _gas(p: Particles, prm: SPHParams) -> dict[str, np.ndarray]:
         "ThermalRate": p.dthermal,
         "SignalVelocity": p.v_sig,
         "NumberOfNeighbours": p.n_ngb,
+        "VelocityDivergence": p.div_v,
     }
 
 
@@ -150,6 +151,7 @@ def particles_from_snapshot(snap: dict) -> Particles:
         p.rho = np.array(g["Density"], dtype=float)
         p.P = np.array(g["Pressure"], dtype=float)
         p.n_ngb = np.array(g["NumberOfNeighbours"], dtype=np.int64)
+        p.div_v = np.array(g["VelocityDivergence"], dtype=float)
     return p
 
 

@@ -75,13 +75,14 @@ def test_uniform_lattice(kernel, dim, n, n_ngb):
         pos, np.zeros((N, 3)), mass, H0, n_ngb, kernel, dim, np.zeros(3), np.ones(3), True
     )
     # constraint holds to the Newton tolerance
-    np.testing.assert_allclose(VOLUME[dim] * out["H"] ** dim * out["rho"], n_ngb * mass, rtol=1e-7)
+    # H is accepted when the Newton step is below 1e-6 H, so the constraint holds to ~1e-5
+    np.testing.assert_allclose(VOLUME[dim] * out["H"] ** dim * out["rho"], n_ngb * mass, rtol=1e-5)
     # SPH density of a perfect lattice: exact up to the kernel's discretisation error; the
     # cubic spline is within 1%, Wendland C2 overestimates by its known self-contribution bias
     # at these low neighbour numbers (Dehnen & Aly 2012): 1.4% (2-D, 20) and 2.3% (3-D, 48)
     np.testing.assert_allclose(out["rho"], 1.0, rtol=1e-2 if kernel == CUBIC else 3e-2)
     # every particle of a lattice sees the same neighbourhood
-    assert np.ptp(out["rho"]) < 1e-10 and np.ptp(out["H"]) < 1e-10
+    assert np.ptp(out["rho"]) < 1e-8 and np.ptp(out["H"]) < 1e-8
     assert np.all((out["f_grad"] > 0.5) & (out["f_grad"] < 2.0))
     assert np.all(out["div_v"] == 0.0)
 
