@@ -89,10 +89,19 @@ def separation(xi, xj, length, periodic):
     dx = xi[0] - xj[0]
     dy = xi[1] - xj[1]
     dz = xi[2] - xj[2]
-    if periodic:
-        dx -= length[0] * np.rint(dx / length[0])
-        dy -= length[1] * np.rint(dy / length[1])
-        dz -= length[2] * np.rint(dz / length[2])
+    if periodic:  # positions lie in the box, so one shift at most per axis
+        if dx > 0.5 * length[0]:
+            dx -= length[0]
+        elif dx < -0.5 * length[0]:
+            dx += length[0]
+        if dy > 0.5 * length[1]:
+            dy -= length[1]
+        elif dy < -0.5 * length[1]:
+            dy += length[1]
+        if dz > 0.5 * length[2]:
+            dz -= length[2]
+        elif dz < -0.5 * length[2]:
+            dz += length[2]
     return dx, dy, dz, dx * dx + dy * dy + dz * dz
 
 
