@@ -52,6 +52,11 @@ class SPHRunConfig:
         1e-10, doc="time-step floor: a step below it stops the run", check=positive
     )
     ic_file: str = param("", doc="positions from a glass (hydrotools sph ic glass); sedov, gresho")
+    glass_steps: int = param(
+        0,
+        doc="sod in 3-D: relax glass cubes this many steps (0: lattices)",
+        check=lambda n: None if n >= 0 else "must be >= 0",
+    )
     scheme: SchemeConfig = section(SchemeConfig)
     units: UnitsConfig = section(UnitsConfig)
 

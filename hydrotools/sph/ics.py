@@ -26,6 +26,7 @@ def sod(
     rho_r: float = 0.125,
     p_r: float = 0.1,
     n_cross: int = 0,
+    cubes: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Particles:
     """Periodic Sod tube in [0, 2] x box[1] x box[2]: left state in [0, 1), right in [1, 2).
 
@@ -39,6 +40,18 @@ def sod(
     if dim == 1:
         left = cubic_lattice((n_left,), (0.0,), (1.0,))
         right = cubic_lattice((n_right,), (1.0,), (2.0,))
+    elif cubes is not None:
+        # glass cubes (positions in the unit cube) scaled to the tube's cross-section and
+        # tiled along x: the left one with n_cross particles per side, the right one sparser
+        side = params.box[1]
+        n_tiles = round(1.0 / side)
+        tiles = []
+        for cube, x0 in ((cubes[0], 0.0), (cubes[1], 1.0)):
+            half = np.concatenate(
+                [cube * side + np.array([x0 + k * side, 0.0, 0.0]) for k in range(n_tiles)]
+            )
+            tiles.append(half)
+        left, right = tiles
     else:
         t = params.box[1:dim]
         nc_r = round(n_cross * ratio)

@@ -60,7 +60,15 @@ def scheme_params(cfg: SPHRunConfig) -> SPHParams:
 def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
     """Particles of the configured problem."""
     if cfg.problem == "sod":
-        return ics.sod(cfg.resolution, prm, n_cross=cfg.cross_section)
+        cubes = None
+        if cfg.glass_steps > 0 and cfg.dim == 3:
+            unit = SPHParams(dim=3, n_ngb=prm.n_ngb, kernel=prm.kernel)
+            n_right = round(cfg.cross_section * (0.125) ** (1 / 3))
+            cubes = tuple(
+                ics.make_glass(n, unit, steps=cfg.glass_steps).pos
+                for n in (cfg.cross_section, n_right)
+            )
+        return ics.sod(cfg.resolution, prm, n_cross=cfg.cross_section, cubes=cubes)
     pos = None
     if cfg.ic_file:
         snap = read_snapshot(cfg.ic_file)

@@ -1,0 +1,61 @@
+"""The 3-D Sod tube: on lattices the star state is wrong (the rarefaction stretches the lattice
+along x only); from glass cubes, as SWIFT's example builds it, it is right (small CI version)."""
+
+import numpy as np
+import pytest
+
+from hydrotools.config import load_config
+from hydrotools.exact import solve_riemann
+from hydrotools.sph.config import SPHRunConfig
+from hydrotools.sph.integrate import compute_forces, courant_step, kdk_step
+from hydrotools.sph.simulation import initial_conditions, scheme_params
+
+
+def run_3d(glass_steps):
+    cfg = load_config(
+        SPHRunConfig,
+        None,
+        [
+            "dim=3",
+            "resolution=48",
+            "cross_section=12",
+            f"glass_steps={glass_steps}",
+            "scheme.n_ngb=48",
+        ],
+    )
+    prm = scheme_params(cfg)
+    p = initial_conditions(cfg, prm)
+    compute_forces(p, prm)
+    while p.time < 0.2 - 1e-12:
+        kdk_step(p, prm, min(courant_step(p, prm), 0.2 - p.time))
+    return p
+
+
+def star_left(p):
+    s = solve_riemann((1, 0, 1), (0.125, 0, 0.1), 5 / 3)
+    ws = s.wave_speeds()
+    x = p.pos[:, 0]
+    c, tail = 1 + 0.2 * s.u_star, 1 + 0.2 * ws["tail_L"]
+    sel = (x > tail + 0.2 * (c - tail)) & (x < tail + 0.6 * (c - tail))
+    inner = (x > 0.5) & (x < 1.5)
+    rho_exact, _, _ = s.sample((x[inner] - 1.0) / 0.2)
+    return (
+        s,
+        float(p.P[sel].mean()),
+        float(p.vel[sel, 0].mean()),
+        float(np.mean(np.abs(p.rho[inner] - rho_exact))),
+    )
+
+
+def test_sod_3d_from_glass_cubes():
+    s, P, u, l1 = star_left(run_3d(glass_steps=100))
+    # measured: P 0.291, u 0.855 (exact 0.294, 0.841), L1(rho) 0.018 at this low resolution
+    assert P == pytest.approx(s.p_star, rel=0.05)
+    assert u == pytest.approx(s.u_star, rel=0.05)
+    assert l1 < 0.025
+
+
+def test_lattice_start_is_the_known_failure():
+    """Kept as a regression marker: lattices give P* ~0.38 (30% high) at every resolution."""
+    s, P, _, _ = star_left(run_3d(glass_steps=0))
+    assert P > 1.15 * s.p_star
