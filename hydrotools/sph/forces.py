@@ -151,79 +151,55 @@ def force_loop(
         visc_heat = 0.0
         pdv = 0.0
         vmax = c[i]
-        for cc in neighbour_cells(pos[i], R, lo, cell_len, ncell, periodic):
-            for s in range(start[cc], start[cc + 1]):
-                j = order[s]
-                if j == i:
-                    continue
-                dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
-                Hmax = max(H[i], H[j])
-                if r2 >= Hmax * Hmax or r2 >= R2 or r2 == 0.0:
-                    continue
-                fac, vh, pd, vs = _pair(
-                    i,
-                    j,
-                    dx,
-                    dy,
-                    dz,
-                    r2,
-                    vel,
-                    mass,
-                    H,
-                    rho,
-                    P,
-                    c,
-                    f_grad,
-                    balsara,
-                    kernel,
-                    dim,
-                    visc,
-                    alpha,
-                    beta_visc,
-                    eps_visc,
-                )
-                ax -= fac * dx
-                ay -= fac * dy
-                az -= fac * dz
-                visc_heat += vh
-                pdv += pd
-                vmax = max(vmax, vs)
-        for cb in neighbour_cells(pos[i], H_big, lo, big_cell_len, big_ncell, periodic):
-            for sb in range(big_start[cb], big_start[cb + 1]):
-                j = big_order[sb]
-                if j == i:
-                    continue
-                dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
-                if r2 < R2 or r2 >= H[j] * H[j]:
-                    continue
-                fac, vh, pd, vs = _pair(
-                    i,
-                    j,
-                    dx,
-                    dy,
-                    dz,
-                    r2,
-                    vel,
-                    mass,
-                    H,
-                    rho,
-                    P,
-                    c,
-                    f_grad,
-                    balsara,
-                    kernel,
-                    dim,
-                    visc,
-                    alpha,
-                    beta_visc,
-                    eps_visc,
-                )
-                ax -= fac * dx
-                ay -= fac * dy
-                az -= fac * dz
-                visc_heat += vh
-                pdv += pd
-                vmax = max(vmax, vs)
+        # source 0: the cells within R (pairs with r < R); source 1: the coarse grid of the
+        # large-H particles (pairs beyond R that lie inside H_j)
+        for source in range(2):
+            if source == 0:
+                cells = neighbour_cells(pos[i], R, lo, cell_len, ncell, periodic)
+                members, bounds = order, start
+            else:
+                cells = neighbour_cells(pos[i], H_big, lo, big_cell_len, big_ncell, periodic)
+                members, bounds = big_order, big_start
+            for cc in cells:
+                for s in range(bounds[cc], bounds[cc + 1]):
+                    j = members[s]
+                    if j == i:
+                        continue
+                    dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
+                    if source == 0:
+                        Hmax = max(H[i], H[j])
+                        if r2 >= Hmax * Hmax or r2 >= R2 or r2 == 0.0:
+                            continue
+                    elif r2 < R2 or r2 >= H[j] * H[j]:
+                        continue
+                    fac, vh, pd, vs = _pair(
+                        i,
+                        j,
+                        dx,
+                        dy,
+                        dz,
+                        r2,
+                        vel,
+                        mass,
+                        H,
+                        rho,
+                        P,
+                        c,
+                        f_grad,
+                        balsara,
+                        kernel,
+                        dim,
+                        visc,
+                        alpha,
+                        beta_visc,
+                        eps_visc,
+                    )
+                    ax -= fac * dx
+                    ay -= fac * dy
+                    az -= fac * dz
+                    visc_heat += vh
+                    pdv += pd
+                    vmax = max(vmax, vs)
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
