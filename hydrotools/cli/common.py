@@ -94,8 +94,3 @@ def prepare_output(path: Path, force: bool) -> Path:
 def command_line() -> str:
     """The command line that is running, for provenance."""
     return shlex.join(["hydrotools", *sys.argv[1:]])
-
-
-def fail(message: str) -> None:
-    """Stop with a user error (exit 2)."""
-    raise InputError(message)

@@ -132,8 +132,3 @@ def open_dataset(path: str | Path) -> xr.Dataset:
             return ds.load()
     except (OSError, ValueError) as exc:
         raise DataFileError(f"cannot read {path} as a netCDF4 dataset: {exc}") from None
-
-
-def read_parameters(ds: xr.Dataset) -> dict[str, Any]:
-    """The ``parameters`` attribute of a hydrotools dataset, decoded."""
-    return json.loads(ds.attrs.get("parameters", "{}"))
