@@ -237,7 +237,14 @@ def run(
                 | {"time": float(old["time"].values[i])}
                 for i in range(old.sizes["time"])
             ]
-        next_snap = int(np.searchsorted(times, p.time * (1 + 1e-12), side="right"))
+        k = len(snaps) - 1
+        if k >= len(times) or not np.isclose(times[k], p.time, rtol=1e-12, atol=0.0):
+            raise InputError(
+                f"--resume: {snaps[-1].name} is at t = {p.time:g}, but the config puts "
+                f"snapshot {k} at t = {times[k] if k < len(times) else float('nan'):g}; keep "
+                "t_end / n_snapshots so that the earlier snapshot times stay the same"
+            )
+        next_snap = k + 1
     else:
         p = initial_conditions(cfg, prm)
         next_snap = 0
