@@ -13,7 +13,6 @@ import click
 
 from hydrotools.config import load_config
 from hydrotools.errors import ConvergenceError, InputError
-from hydrotools.io import check_output
 
 T = TypeVar("T")
 
@@ -84,11 +83,6 @@ def load(cls: type[T], config_path: Path | None, overrides: tuple[str, ...]) -> 
     if config_path is not None and not config_path.is_file():
         raise InputError(f"config file {config_path} does not exist")
     return load_config(cls, config_path, overrides)
-
-
-def prepare_output(path: Path, force: bool) -> Path:
-    """Check the output before any work is done (see :func:`hydrotools.io.check_output`)."""
-    return check_output(path, force)
 
 
 def command_line() -> str:

@@ -14,7 +14,6 @@ from hydrotools.cli.common import (
     config_options,
     load,
     output_options,
-    prepare_output,
 )
 from hydrotools.config import describe, parse_quantity
 from hydrotools.constants import YEAR
@@ -22,7 +21,7 @@ from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.cooling.config import CoolingConfig
 from hydrotools.cooling.parcel import evolve_parcel
 from hydrotools.cooling.tables import build_table, log_grid
-from hydrotools.io import open_dataset, write_dataset
+from hydrotools.io import check_output, open_dataset, write_dataset
 
 UVB_HELP = "UV background: none, katz96, treecool (GADGET-4's table, shipped) or a TREECOOL path."
 
@@ -56,7 +55,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
     if redshifts:
         extra.append(f"table.redshifts=[{', '.join(redshifts)}]")
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
-    prepare_output(output, force)
+    check_output(output, force)
     g = cfg.table.grid
     nH = log_grid(g.nH_min, g.nH_max, g.nH_step_dex, "n_H", "cm^-3")
     T = log_grid(g.T_min, g.T_max, g.T_step_dex, "T", "K")
@@ -152,9 +151,9 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
     if uvb is not None:
         extra.append(f"uvb={uvb}")
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
-    prepare_output(output, force)
+    check_output(output, force)
     if plot_path is not None:
-        prepare_output(plot_path, force)
+        check_output(plot_path, force)
     ev = cfg.evolve
     model = _model(cfg, ev.redshift)
     ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
@@ -187,7 +186,7 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
 @output_options
 def plot_cmd(table_path, nH, redshifts, output, force):
     """Plot the cooling curve Lambda/n_H^2 against T, with every channel, from a table."""
-    prepare_output(output, force)
+    check_output(output, force)
     ds = open_dataset(table_path)
     if "cooling" not in ds or "T" not in ds.coords:
         raise click.UsageError(f"{table_path} is not a cooling table")

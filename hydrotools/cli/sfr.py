@@ -7,10 +7,10 @@ from pathlib import Path
 import click
 import numpy as np
 
-from hydrotools.cli.common import command_line, config_options, load, output_options, prepare_output
+from hydrotools.cli.common import command_line, config_options, load, output_options
 from hydrotools.config import describe
 from hydrotools.errors import InputError
-from hydrotools.io import open_dataset, write_dataset
+from hydrotools.io import check_output, open_dataset, write_dataset
 from hydrotools.sfr.config import SFRConfig, build_model
 from hydrotools.sfr.kennicutt import kennicutt_relation
 from hydrotools.sfr.multiphase import evolve_multiphase
@@ -34,7 +34,7 @@ def _setup(config_path, overrides, extra=()):
 def eos_cmd(config_path, overrides, output, force):
     """The quasi-static effective EOS over n_H, with the self-consistent threshold."""
     cfg, model = _setup(config_path, overrides)
-    prepare_output(output, force)
+    check_output(output, force)
     nH = np.logspace(np.log10(cfg.eos.nH_min), np.log10(cfg.eos.nH_max), cfg.eos.n_points)
     ds = effective_eos_dataset(model, nH)
     ds.attrs["wind_speed_km_s"] = wind_speed(model.params, cfg.wind_eta, cfg.wind_chi) / 1e5
@@ -60,7 +60,7 @@ def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
         if v is not None
     ]
     cfg, model = _setup(config_path, overrides, extra)
-    prepare_output(output, force)
+    check_output(output, force)
     ev = cfg.evolve
     ds = evolve_multiphase(model, ev.nH, ev.t_end, ev.T_hot0, ev.x0, ev.n_output)
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
@@ -76,7 +76,7 @@ def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
 def kennicutt_cmd(config_path, overrides, output, force):
     """Sigma_SFR against Sigma_gas of self-gravitating sheets, beside Kennicutt (1998)."""
     cfg, model = _setup(config_path, overrides)
-    prepare_output(output, force)
+    check_output(output, force)
     lo = np.log10(model.nH_th) + 0.01
     hi = np.log10(cfg.kennicutt.nH_max)
     if hi <= lo:
@@ -97,7 +97,7 @@ def kennicutt_cmd(config_path, overrides, output, force):
 @output_options
 def plot_cmd(path, output, force):
     """Plot a dataset written by `sfr eos`, `sfr evolve` or `sfr kennicutt`."""
-    prepare_output(output, force)
+    check_output(output, force)
     ds = open_dataset(path)
     from hydrotools import plotting
 

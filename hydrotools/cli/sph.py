@@ -9,6 +9,7 @@ import click
 
 from hydrotools.cli.common import load
 from hydrotools.errors import InputError
+from hydrotools.io import check_output
 from hydrotools.io.snapshots import read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
@@ -96,10 +97,8 @@ def run_cmd(config_path, output, overrides, resume, force):
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
 def compare_cmd(snapshot, problem, output, force, as_json):
     """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
-    from hydrotools.cli.common import prepare_output
-
     if output is not None:
-        prepare_output(output, force)
+        check_output(output, force)
     result = compare(read_snapshot(snapshot), problem)
     figures = summary(result)
     if as_json:
@@ -153,12 +152,11 @@ def ic() -> None:
 @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
 def glass_cmd(dim, n_side, steps, n_ngb, seed, output, force):
     """Relax random positions into a glass in the unit periodic box (reusable as ic_file)."""
-    from hydrotools.cli.common import prepare_output
     from hydrotools.sph.ics import make_glass
     from hydrotools.sph.integrate import SPHParams
     from hydrotools.sph.simulation import write_glass
 
-    prepare_output(output, force)
+    check_output(output, force)
     prm = SPHParams(dim=dim, n_ngb=n_ngb or (48.0 if dim == 3 else 20.0))
     with click.progressbar(length=steps, label=f"glass {n_side}^{dim}") as bar:
         p = make_glass(n_side, prm, steps=steps, seed=seed, progress=lambda k: bar.update(1))

@@ -223,12 +223,13 @@ class CoolingModel:
 
     def cooling_time(self, nH: Any, T: Any) -> np.ndarray:
         """Cooling time u / |du/dt| = u rho / |Lambda_net| [s] (inf where Lambda_net = 0)."""
-        n = positive_finite(nH, "cm^-3", "n_H")
-        u = self.internal_energy(nH, T)
-        rho = np.broadcast_to(n * M_PROTON / self.hydrogen_fraction, u.shape)
-        net = self.net_cooling(nH, T)
+        res = self.channels(nH, T)  # one equilibrium solve gives both mu and Lambda_net
+        shape = res["mu"].shape
+        T = np.broadcast_to(to_cgs(T, "K", "T"), shape)
+        rho = np.broadcast_to(to_cgs(nH, "cm^-3", "n_H") * M_PROTON / self.hydrogen_fraction, shape)
+        u = _cool.U_PER_T * T / res["mu"]
         with np.errstate(divide="ignore", over="ignore"):
-            return u * rho / np.abs(net)
+            return u * rho / np.abs(res["net_cooling"])
 
     # -- isochoric evolution ------------------------------------------------------------------
     def evolve(self, u: Any, rho: Any, dt: Any) -> tuple[np.ndarray, np.ndarray]:

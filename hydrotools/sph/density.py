@@ -19,11 +19,10 @@ import numba
 import numpy as np
 
 from hydrotools.errors import ConvergenceError
-from hydrotools.sph.kernels import kernel_values
+from hydrotools.sph.kernels import VOLUME, kernel_values
 from hydrotools.sph.neighbours import CellGrid, neighbour_cells, separation
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
-_VOLUME = np.array([2.0, np.pi, 4.0 * np.pi / 3.0])
 
 #: relative tolerance on H (SWIFT uses 1e-4): the constraint then holds to ~3e-6 in mass
 H_RTOL = 1e-6
@@ -98,7 +97,7 @@ def density_loop(
     H would exceed ``H_max`` (half a periodic box) stops with status TOO_LARGE;
     NOT_CONVERGED after ``MAX_ITER`` iterations.
     """
-    V = _VOLUME[dim - 1]
+    V = VOLUME[dim - 1]
     for i in numba.prange(pos.shape[0]):
         target = n_ngb * mass[i]
         h = H[i]

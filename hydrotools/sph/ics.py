@@ -6,6 +6,7 @@ import numpy as np
 
 from hydrotools.sph.forces import ENTROPY
 from hydrotools.sph.integrate import Particles, SPHParams
+from hydrotools.sph.kernels import VOLUME
 
 
 def cubic_lattice(n: tuple[int, ...], lo: tuple[float, ...], hi: tuple[float, ...]) -> np.ndarray:
@@ -63,17 +64,14 @@ def sod(
         )
     pos = np.concatenate([left, right])
     vol = float(np.prod(params.box[:dim])) / 2.0  # each half
-    m = rho_l * vol / len(left)
-    n = len(pos)
-    is_left = np.arange(n) < len(left)
-    rho = np.where(is_left, rho_l, rho_r)
-    P = np.where(is_left, p_l, p_r)
-    thermal = (
-        P / rho**params.gamma if params.formulation == ENTROPY else P / ((params.gamma - 1) * rho)
+    is_left = np.arange(len(pos)) < len(left)
+    return _gas(
+        pos,
+        rho_l * vol / len(left),
+        np.where(is_left, rho_l, rho_r),
+        np.where(is_left, p_l, p_r),
+        params,
     )
-    V = {1: 2.0, 2: np.pi, 3: 4 * np.pi / 3}[dim]
-    H = (params.n_ngb * m / (V * rho)) ** (1.0 / dim)
-    return Particles(pos, np.zeros((n, 3)), np.full(n, m), thermal, H, np.arange(1, n + 1))
 
 
 def _lattice_box(n: int, params: SPHParams) -> np.ndarray:
@@ -81,19 +79,33 @@ def _lattice_box(n: int, params: SPHParams) -> np.ndarray:
     return cubic_lattice((n,) * d, (0.0,) * d, tuple(params.box[:d]))
 
 
-def _particles(
-    pos: np.ndarray, rho: float, P: np.ndarray, params: SPHParams, vel=None
+def _gas(
+    pos: np.ndarray,
+    m: float,
+    rho: np.ndarray,
+    P: np.ndarray,
+    params: SPHParams,
+    vel: np.ndarray | None = None,
 ) -> Particles:
+    """Equal-mass particles at ``pos`` with target densities ``rho`` and pressures ``P``:
+    the thermal variable of the formulation and the H of the fixed-mass constraint."""
     n = len(pos)
-    vol = float(np.prod(params.box[: params.dim]))
-    m = rho * vol / n
+    rho = np.broadcast_to(np.asarray(rho, float), (n,))
+    P = np.broadcast_to(np.asarray(P, float), (n,))
     thermal = (
         P / rho**params.gamma if params.formulation == ENTROPY else P / ((params.gamma - 1) * rho)
     )
-    V = {1: 2.0, 2: np.pi, 3: 4 * np.pi / 3}[params.dim]
-    H = np.full(n, (params.n_ngb * m / (V * rho)) ** (1.0 / params.dim))
+    H = (params.n_ngb * m / (VOLUME[params.dim - 1] * rho)) ** (1.0 / params.dim)
     vel = np.zeros((n, 3)) if vel is None else vel
-    return Particles(pos, vel, np.full(n, m), np.asarray(thermal, float), H, np.arange(1, n + 1))
+    return Particles(pos, vel, np.full(n, m), np.array(thermal), np.array(H), np.arange(1, n + 1))
+
+
+def _particles(
+    pos: np.ndarray, rho: float, P: np.ndarray, params: SPHParams, vel=None
+) -> Particles:
+    """A uniform-density gas filling the box."""
+    m = rho * float(np.prod(params.box[: params.dim])) / len(pos)
+    return _gas(pos, m, rho, P, params, vel)
 
 
 def sedov(

@@ -25,6 +25,9 @@ CUBIC = 0
 WENDLAND_C2 = 1
 KERNELS = {"cubic": CUBIC, "wendland_c2": WENDLAND_C2}
 
+#: Volume factor V_d of the support sphere, V_d H^d: 2 (1-D), pi (2-D), 4 pi / 3 (3-D)
+VOLUME = np.array([2.0, np.pi, 4.0 * np.pi / 3.0])
+
 _SIGMA = np.array(
     [
         [4.0 / 3.0, 40.0 / (7.0 * np.pi), 8.0 / np.pi],
