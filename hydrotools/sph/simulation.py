@@ -177,6 +177,9 @@ DIAG_NAMES = (
 )
 
 
+DIAG_FIELDS = (*DIAG_NAMES, "dt", "ngb_min", "ngb_mean", "ngb_max")
+
+
 def _diag_row(p: Particles, prm: SPHParams, dt: float) -> dict[str, float]:
     row = conserved(p, prm)
     row.update(
@@ -199,7 +202,7 @@ def _diag_dataset(rows: list[dict[str, float]]) -> xr.Dataset:
             np.array([r[n] for r in rows]),
             {"long_name": n.replace("_", " "), "units": units[n]},
         )
-        for n in (*DIAG_NAMES, "dt", "ngb_min", "ngb_mean", "ngb_max")
+        for n in DIAG_FIELDS
     }
     return xr.Dataset(
         data,
@@ -229,14 +232,7 @@ def run(
         if diag.exists():
             old = open_dataset(diag)
             old = old.sel(time=old["time"] <= p.time * (1 + 1e-14))
-            rows = [
-                {
-                    k: float(old[k].values[i])
-                    for k in (*DIAG_NAMES, "dt", "ngb_min", "ngb_mean", "ngb_max")
-                }
-                | {"time": float(old["time"].values[i])}
-                for i in range(old.sizes["time"])
-            ]
+            rows = old.to_dataframe().reset_index()[["time", *DIAG_FIELDS]].to_dict("records")
         k = len(snaps) - 1
         if k >= len(times) or not np.isclose(times[k], p.time, rtol=1e-12, atol=0.0):
             raise InputError(
