@@ -32,8 +32,8 @@ The per-particle maximum signal velocity feeds the Courant time step.
 import numba
 import numpy as np
 
-from hydrotools.sph.kernels import kernel_values
-from hydrotools.sph.neighbours import neighbour_cells, separation
+from hydrotools.sph.kernels import sigma, w_dw
+from hydrotools.sph.neighbours import neighbour_cells, neighbour_ranges, separation
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 
@@ -45,6 +45,10 @@ ENERGY = 1
 FORMULATIONS = {"entropy": ENTROPY, "energy": ENERGY}
 
 
+#: particles per parallel task; each task owns one candidate buffer
+CHUNK = 64
+
+
 @numba.njit(inline="always", **_JIT)
 def _pair(
     i,
@@ -52,14 +56,15 @@ def _pair(
     dx,
     dy,
     dz,
-    r2,
+    r,
     vel,
     mass,
     H,
+    inv_H,
+    dnorm,
     rho,
-    P,
+    p_term,
     c,
-    f_grad,
     balsara,
     kernel,
     dim,
@@ -69,37 +74,34 @@ def _pair(
     eps_visc,
 ):
     """Contributions of neighbour j to particle i: (fac, visc_heat, pdv, v_sig) where the
-    acceleration is -fac (x_i - x_j)."""
-    r = np.sqrt(r2)
-    Hi = H[i]
-    Hj = H[j]
-    _, dWi, _ = kernel_values(kernel, dim, r, Hi)
-    _, dWj, _ = kernel_values(kernel, dim, r, Hj)
+    acceleration is -fac (x_i - x_j). ``dnorm`` = sigma_d / H^(d+1) and ``p_term`` =
+    f P / rho^2 per particle."""
+    _, dwi = w_dw(kernel, dim, r * inv_H[i])
+    _, dwj = w_dw(kernel, dim, r * inv_H[j])
+    dWi = dnorm[i] * dwi
+    dWj = dnorm[j] * dwj
     vx = vel[i, 0] - vel[j, 0]
     vy = vel[i, 1] - vel[j, 1]
     vz = vel[i, 2] - vel[j, 2]
     w = (vx * dx + vy * dy + vz * dz) / r
-    pi_term = f_grad[i] * P[i] / (rho[i] * rho[i])
-    pj_term = f_grad[j] * P[j] / (rho[j] * rho[j])
-    pi_visc = 0.0
-    vsig = c[i] + c[j] - 3.0 * min(w, 0.0)
-    if w < 0.0:
-        rho_bar = 0.5 * (rho[i] + rho[j])
-        if visc == SIGNAL:
-            pi_visc = -0.5 * alpha * vsig * w / rho_bar
-        else:
-            h_bar = 0.25 * (Hi + Hj)  # the seed's h is H/2
-            mu = h_bar * w * r / (r2 + eps_visc * h_bar * h_bar)
-            pi_visc = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta_visc * mu * mu) / rho_bar
-        pi_visc *= 0.5 * (balsara[i] + balsara[j])
+    w_neg = min(w, 0.0)  # the viscosity acts on approaching pairs only: zero otherwise
+    vsig = c[i] + c[j] - 3.0 * w_neg
+    if visc == SIGNAL:
+        pi_visc = -0.5 * alpha * vsig * w_neg
+    else:
+        h_bar = 0.25 * (H[i] + H[j])  # the seed's h is H/2
+        mu = h_bar * w_neg * r / (r * r + eps_visc * h_bar * h_bar)
+        pi_visc = -alpha * 0.5 * (c[i] + c[j]) * mu + beta_visc * mu * mu
+    pi_visc *= (balsara[i] + balsara[j]) / (rho[i] + rho[j])  # mean f^B over rhobar
     dW_bar = 0.5 * (dWi + dWj)
-    fac = mass[j] * (pi_term * dWi + pj_term * dWj + pi_visc * dW_bar) / r
+    fac = mass[j] * (p_term[i] * dWi + p_term[j] * dWj + pi_visc * dW_bar) / r
     return fac, mass[j] * pi_visc * w * dW_bar, mass[j] * w * dWi, vsig
 
 
 @numba.njit(parallel=True, **_JIT)
 def force_loop(
     pos,
+    cell_pos,
     vel,
     mass,
     H,
@@ -137,40 +139,91 @@ def force_loop(
     signal velocities ``v_sig`` of every particle (in parallel over particles).
 
     Pairs interact when r_ij < max(H_i, H_j). Particle i searches the cells within
-    R_i = max(H_i, H_cut); the few particles with H > H_cut sit in a second, coarser grid
-    (cells of side H_big = their largest H; ``big_order`` holds global indices) that each
-    particle searches for pairs beyond R_i, so each pair is found exactly once in O(N).
-    ``balsara`` holds f^B_i (ones to switch it off).
+    R_i = max(H_i, H_cut) (``cell_pos``: positions in the cells' order); the few particles
+    with H > H_cut sit in a second, coarser grid (cells of side H_big = their largest H;
+    ``big_order`` holds global indices) that each particle searches for pairs beyond R_i, so
+    each pair is found exactly once in O(N). ``balsara`` holds f^B_i (ones to switch it off).
     """
-    for i in numba.prange(pos.shape[0]):
-        R = max(H[i], H_cut)
-        R2 = R * R
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        visc_heat = 0.0
-        pdv = 0.0
-        vmax = c[i]
-        # source 0: the cells within R (pairs with r < R); source 1: the coarse grid of the
-        # large-H particles (pairs beyond R that lie inside H_j)
-        for source in range(2):
-            if source == 0:
-                cells = neighbour_cells(pos[i], R, lo, cell_len, ncell, periodic)
-                members, bounds = order, start
-            else:
-                cells = neighbour_cells(pos[i], H_big, lo, big_cell_len, big_ncell, periodic)
-                members, bounds = big_order, big_start
-            for cc in cells:
-                for s in range(bounds[cc], bounds[cc + 1]):
-                    j = members[s]
-                    if j == i:
-                        continue
+    n = pos.shape[0]
+    inv_H = 1.0 / H
+    dnorm = sigma(kernel, dim) * inv_H ** (dim + 1)
+    p_term = f_grad * P / (rho * rho)
+    for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
+        cj = np.empty(512, dtype=np.int64)
+        cr = np.empty(512)
+        sep = np.empty((512, 3))
+        for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+            R = max(H[i], H_cut)
+            ranges, need = neighbour_ranges(pos[i], R, lo, cell_len, ncell, periodic, start)
+            if need > cj.shape[0]:
+                cj = np.empty(2 * need, dtype=np.int64)
+                cr = np.empty(2 * need)
+                sep = np.empty((2 * need, 3))
+            # source 0: the cells within R (pairs with r < R); collected without a branch
+            R2 = R * R
+            m = 0
+            for kr in range(ranges.shape[0]):
+                for s in range(ranges[kr, 0], ranges[kr, 1]):
+                    dx, dy, dz, r2 = separation(pos[i], cell_pos[s], length, periodic)
+                    cj[m] = order[s]
+                    cr[m] = r2
+                    sep[m, 0] = dx
+                    sep[m, 1] = dy
+                    sep[m, 2] = dz
+                    m += r2 < R2
+            # keep the pairs inside max(H_i, H_j) (packed in place, again without a branch)
+            m_pair = 0
+            for k in range(m):
+                Hmax = max(H[i], H[cj[k]])
+                cj[m_pair] = cj[k]
+                cr[m_pair] = cr[k]
+                sep[m_pair, 0] = sep[k, 0]
+                sep[m_pair, 1] = sep[k, 1]
+                sep[m_pair, 2] = sep[k, 2]
+                m_pair += (cr[k] < Hmax * Hmax) & (cr[k] > 0.0)
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            visc_heat = 0.0
+            pdv = 0.0
+            vmax = c[i]
+            for k in range(m_pair):
+                j = cj[k]
+                fac, vh, pd, vs = _pair(
+                    i,
+                    j,
+                    sep[k, 0],
+                    sep[k, 1],
+                    sep[k, 2],
+                    np.sqrt(cr[k]),
+                    vel,
+                    mass,
+                    H,
+                    inv_H,
+                    dnorm,
+                    rho,
+                    p_term,
+                    c,
+                    balsara,
+                    kernel,
+                    dim,
+                    visc,
+                    alpha,
+                    beta_visc,
+                    eps_visc,
+                )
+                ax -= fac * sep[k, 0]
+                ay -= fac * sep[k, 1]
+                az -= fac * sep[k, 2]
+                visc_heat += vh
+                pdv += pd
+                vmax = max(vmax, vs)
+            # source 1: the coarse grid of the large-H particles (pairs beyond R inside H_j)
+            for cc in neighbour_cells(pos[i], H_big, lo, big_cell_len, big_ncell, periodic):
+                for s in range(big_start[cc], big_start[cc + 1]):
+                    j = big_order[s]
                     dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
-                    if source == 0:
-                        Hmax = max(H[i], H[j])
-                        if r2 >= Hmax * Hmax or r2 >= R2 or r2 == 0.0:
-                            continue
-                    elif r2 < R2 or r2 >= H[j] * H[j]:
+                    if r2 < R2 or r2 >= H[j] * H[j]:
                         continue
                     fac, vh, pd, vs = _pair(
                         i,
@@ -178,14 +231,15 @@ def force_loop(
                         dx,
                         dy,
                         dz,
-                        r2,
+                        np.sqrt(r2),
                         vel,
                         mass,
                         H,
+                        inv_H,
+                        dnorm,
                         rho,
-                        P,
+                        p_term,
                         c,
-                        f_grad,
                         balsara,
                         kernel,
                         dim,
@@ -200,12 +254,11 @@ def force_loop(
                     visc_heat += vh
                     pdv += pd
                     vmax = max(vmax, vs)
-        acc[i, 0] = ax
-        acc[i, 1] = ay
-        acc[i, 2] = az
-        pi_term = f_grad[i] * P[i] / (rho[i] * rho[i])
-        if formulation == ENTROPY:
-            dthermal[i] = 0.5 * (gamma - 1.0) / rho[i] ** (gamma - 1.0) * visc_heat
-        else:
-            dthermal[i] = pi_term * pdv + 0.5 * visc_heat
-        v_sig[i] = vmax
+            acc[i, 0] = ax
+            acc[i, 1] = ay
+            acc[i, 2] = az
+            if formulation == ENTROPY:
+                dthermal[i] = 0.5 * (gamma - 1.0) / rho[i] ** (gamma - 1.0) * visc_heat
+            else:
+                dthermal[i] = p_term[i] * pdv + 0.5 * visc_heat
+            v_sig[i] = vmax

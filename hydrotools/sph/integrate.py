@@ -20,7 +20,7 @@ import numpy as np
 
 from hydrotools.errors import InputError
 from hydrotools.sph import forces as F
-from hydrotools.sph.density import cell_size_for, compute_density
+from hydrotools.sph.density import cell_size_for, compute_density, large_H
 from hydrotools.sph.kernels import CUBIC
 from hydrotools.sph.neighbours import CellGrid
 
@@ -202,8 +202,8 @@ def compute_forces(
     p.f_grad = dens["f_grad"]
     p.div_v = dens["div_v"]
     p.balsara = balsara
-    H_cut = cell_size_for(p.H)
-    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, H_cut)
+    H_cut = large_H(p.H)
+    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
     big = np.nonzero(p.H > H_cut)[0]
     H_big = float(p.H[big].max()) if big.size else H_cut
     big_grid = CellGrid(p.pos[big], params.dim, lo, length, params.periodic, H_big)
@@ -213,6 +213,7 @@ def compute_forces(
     p.v_sig = np.zeros(p.n)
     F.force_loop(
         p.pos,
+        p.pos[grid.order],
         vel,
         p.mass,
         p.H,

@@ -44,15 +44,15 @@ def sigma(kernel: int, dim: int) -> float:
 
 @numba.njit(inline="always", **_JIT)
 def w_dw(kernel: int, dim: int, q: float) -> tuple[float, float]:
-    """Dimensionless kernel w(q) and its derivative w'(q) (zero for q >= 1)."""
-    if q >= 1.0:
-        return 0.0, 0.0
+    """Dimensionless kernel w(q) and its derivative w'(q) (zero for q >= 1).
+
+    Written without branches on q (the cubic spline as 2 (1-q)_+^3 - 8 (1/2-q)_+^3, which
+    equals both pieces above) so that loops over neighbours vectorise.
+    """
+    a = max(1.0 - q, 0.0)
     if kernel == CUBIC:
-        if q < 0.5:
-            return 1.0 - 6.0 * q * q + 6.0 * q * q * q, -12.0 * q + 18.0 * q * q
-        a = 1.0 - q
-        return 2.0 * a * a * a, -6.0 * a * a
-    a = 1.0 - q
+        b = max(0.5 - q, 0.0)
+        return 2.0 * a * a * a - 8.0 * b * b * b, -6.0 * a * a + 24.0 * b * b
     if dim == 1:
         return a * a * a * (1.0 + 3.0 * q), -12.0 * q * a * a
     a3 = a * a * a

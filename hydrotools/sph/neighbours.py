@@ -110,14 +110,13 @@ def _axis_range(x, lo, cell_len, n, radius, periodic):
     """First cell and number of cells along one axis covering [x - radius, x + radius]."""
     if n == 1:
         return 0, 1
-    c = min(max(int((x - lo) / cell_len), 0), n - 1)
-    k = int(np.ceil(radius / cell_len))
+    first = int(np.floor((x - radius - lo) / cell_len))
+    last = int(np.floor((x + radius - lo) / cell_len))
     if periodic:
-        width = min(2 * k + 1, n)
-        return c - k, width
-    first = max(c - k, 0)
-    last = min(c + k, n - 1)
-    return first, last - first + 1
+        return first, min(last - first + 1, n)
+    first = max(first, 0)
+    last = min(last, n - 1)
+    return first, max(last - first + 1, 0)
 
 
 @numba.njit(inline="always", **_JIT)
@@ -139,6 +138,43 @@ def neighbour_cells(x, radius, lo, cell_len, ncell, periodic):
                 out[m] = (ia * ncell[1] + ib) * ncell[2] + e % ncell[2]
                 m += 1
     return out
+
+
+@numba.njit(inline="always", **_JIT)
+def neighbour_ranges(x, radius, lo, cell_len, ncell, periodic, start):
+    """The particles of every cell within ``radius`` of ``x`` as ranges of the cell order.
+
+    Cells adjacent along the last axis are adjacent in the counting sort, so the cells of one
+    row are one range of ``order`` (two where a periodic row wraps). Returns ``(ranges,
+    count)``: an (K, 2) array of [begin, end) positions in ``order`` and the number of
+    particles they hold.
+    """
+    a0, na = _axis_range(x[0], lo[0], cell_len[0], ncell[0], radius, periodic)
+    b0, nb = _axis_range(x[1], lo[1], cell_len[1], ncell[1], radius, periodic)
+    e0, ne = _axis_range(x[2], lo[2], cell_len[2], ncell[2], radius, periodic)
+    nz = ncell[2]
+    e_first = e0 % nz
+    wrap = e_first + ne > nz
+    out = np.empty((na * nb * (2 if wrap else 1), 2), dtype=np.int64)
+    m = 0
+    count = 0
+    for a in range(a0, a0 + na):
+        ia = a % ncell[0]
+        for b in range(b0, b0 + nb):
+            row = (ia * ncell[1] + b % ncell[1]) * nz
+            if wrap:
+                out[m, 0] = start[row + e_first]
+                out[m, 1] = start[row + nz]
+                out[m + 1, 0] = start[row]
+                out[m + 1, 1] = start[row + e_first + ne - nz]
+                m += 2
+            else:
+                out[m, 0] = start[row + e_first]
+                out[m, 1] = start[row + e_first + ne]
+                m += 1
+    for k in range(m):
+        count += out[k, 1] - out[k, 0]
+    return out, count
 
 
 @numba.njit(parallel=True, **_JIT)
