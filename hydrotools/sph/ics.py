@@ -180,7 +180,7 @@ def make_glass(
     velocities are damped by exp(-dt / t_damp) with t_damp = 0.1 sound-crossing times of a
     smoothing length. ``n_side^dim`` particles in the box of ``params``.
     """
-    from hydrotools.sph.integrate import compute_forces, courant_step
+    from hydrotools.sph.integrate import compute_forces, courant_step, sort_by_cell
 
     rng = np.random.default_rng(seed)
     d = params.dim
@@ -194,6 +194,7 @@ def make_glass(
         t_damp = 0.1 * float(np.median(p.H / p.c))
         p.vel = (p.vel + p.acc * dt) * np.exp(-dt / t_damp)
         p.pos[:, :d] = (p.pos[:, :d] + p.vel[:, :d] * dt) % np.asarray(params.box[:d])
+        sort_by_cell(p, params)
         compute_forces(p, params)
         if progress is not None:
             progress(k + 1)

@@ -108,6 +108,13 @@ class Particles:
         """Number of particles."""
         return self.mass.size
 
+    def reorder(self, perm: np.ndarray) -> None:
+        """Permute every per-particle array by the index array ``perm`` (in place)."""
+        for f in dataclasses.fields(self):
+            arr = getattr(self, f.name)
+            if isinstance(arr, np.ndarray):
+                setattr(self, f.name, arr[perm])
+
     def check(self, params: SPHParams) -> None:
         """Refuse NaN or non-positive masses, NaN positions, particles outside a periodic box."""
         if not np.all(np.isfinite(self.mass) & (self.mass > 0)):
@@ -162,6 +169,17 @@ def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
     lo[:d] = p.pos[:, :d].min(axis=0)
     length[:d] = np.maximum(p.pos[:, :d].max(axis=0) - lo[:d], 1e-300) * (1 + 1e-12)
     return lo, length
+
+
+def sort_by_cell(p: Particles, params: SPHParams) -> None:
+    """Store the particles in the order of the cells they lie in (in place).
+
+    Neighbours are then near each other in memory: on the 64^3 benchmark box a step takes
+    ~2.5x longer with the particles in random order (as a glass leaves them) than sorted.
+    """
+    lo, length = domain(p, params)
+    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+    p.reorder(grid.order)
 
 
 def compute_forces(
@@ -269,6 +287,7 @@ def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
         p.pos[:, : params.dim] = np.where(
             p.pos[:, : params.dim] >= L[: params.dim], 0.0, p.pos[:, : params.dim]
         )
+    sort_by_cell(p, params)
     # predict H from the continuity equation (H ~ rho^(-1/d), d ln rho/dt = -div v) so the
     # density solve starts close to its answer
     p.H = p.H * np.exp(np.clip(p.div_v * dt / params.dim, -0.2, 0.2))

@@ -31,6 +31,7 @@ from hydrotools.sph.integrate import (
     courant_step,
     internal_energy,
     kdk_step,
+    sort_by_cell,
 )
 from hydrotools.sph.kernels import KERNELS
 
@@ -246,6 +247,7 @@ def run(
         next_snap = 0
     p.check(prm)
     if p.acc is None:  # fresh start (or a snapshot without the force state)
+        sort_by_cell(p, prm)
         compute_forces(p, prm)
     if not rows:
         rows.append(_diag_row(p, prm, 0.0))
