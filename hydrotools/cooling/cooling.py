@@ -146,6 +146,67 @@ def table_T_range(params: np.ndarray) -> tuple[float, float]:
     return 10.0**lo, 10.0**hi
 
 
+# -- an interpolated cooling table as one flat array (hydrotools.cooling.tables packs it) -------
+# header: log10 n_H of the first row, 1 / step [dex^-1], rows; the same for log10 T; then the
+# (n_H, T) grids of log10(cooling / n_H^2), log10(heating / n_H^2) and x_e, row-major
+L_X0, L_INVDX, L_NX, L_Y0, L_INVDY, L_NY, L_HEADER = range(7)
+#: an empty lookup: the kernels taking ``lookup`` then evaluate the equilibrium directly
+NO_LOOKUP = np.zeros(0)
+
+
+@numba.njit(inline="always", **_JIT)
+def _bilinear_at(lk, off, i, j, ny, wx, wy):
+    a = off + i * ny + j
+    return (1.0 - wx) * ((1.0 - wy) * lk[a] + wy * lk[a + 1]) + wx * (
+        (1.0 - wy) * lk[a + ny] + wy * lk[a + ny + 1]
+    )
+
+
+@numba.njit(inline="always", **_JIT)
+def lookup_T_range(lookup: np.ndarray) -> tuple[float, float]:
+    """Lowest and highest temperature [K] of a packed cooling table."""
+    lo = lookup[L_Y0]
+    return 10.0**lo, 10.0 ** (lo + (lookup[L_NY] - 1.0) / lookup[L_INVDY])
+
+
+@numba.njit(inline="always", **_JIT)
+def lookup_state(nH, T, lookup):
+    """(Lambda_net [erg s^-1 cm^-3], x_e) from a packed table by bilinear interpolation in
+    (log10 n_H, log10 T) of log10(cooling / n_H^2), log10(heating / n_H^2) and x_e; points
+    off the grid take the values at its edge."""
+    nx = int(lookup[L_NX])
+    ny = int(lookup[L_NY])
+    sx = min(max((np.log10(nH) - lookup[L_X0]) * lookup[L_INVDX], 0.0), nx - 1.0)
+    sy = min(max((np.log10(T) - lookup[L_Y0]) * lookup[L_INVDY], 0.0), ny - 1.0)
+    i = min(int(sx), nx - 2)
+    j = min(int(sy), ny - 2)
+    wx = sx - i
+    wy = sy - j
+    n = nx * ny
+    cool = 10.0 ** _bilinear_at(lookup, L_HEADER, i, j, ny, wx, wy)
+    heat = 10.0 ** _bilinear_at(lookup, L_HEADER + n, i, j, ny, wx, wy)
+    xe = _bilinear_at(lookup, L_HEADER + 2 * n, i, j, ny, wx, wy)
+    return nH * nH * (cool - heat), xe
+
+
+@numba.njit(inline="always", **_JIT)
+def net_cooling_state(nH, T, x_guess, table, params, lookup):
+    """(Lambda_net, x_e, n_iter) of equilibrium gas: solved (:func:`net_cooling_at_T`) when
+    ``lookup`` is empty, else interpolated from it (:func:`lookup_state`, n_iter = 0)."""
+    if lookup.size == 0:
+        return net_cooling_at_T(nH, T, x_guess, table, params)
+    net, xe = lookup_state(nH, T, lookup)
+    return net, xe, 0
+
+
+@numba.njit(inline="always", **_JIT)
+def T_range(params, lookup):
+    """Temperature range [K] of the rates in use: the rate table, or the packed lookup."""
+    if lookup.size == 0:
+        return table_T_range(params)
+    return lookup_T_range(lookup)
+
+
 @numba.njit(**_JIT)
 def temperature_from_u(nH, u, x_guess, table, params):
     """Temperature of equilibrium gas with specific energy ``u`` [erg g^-1] at ``nH`` [cm^-3].
@@ -153,9 +214,16 @@ def temperature_from_u(nH, u, x_guess, table, params):
     Returns ``(T, x_e, status)``: status 0 on success, 1 if T lies below the rate table,
     2 above it, -1 if the iteration bound was hit (or the equilibrium solve failed).
     """
+    return temperature_from_u_with(nH, u, x_guess, table, params, NO_LOOKUP)
+
+
+@numba.njit(**_JIT)
+def temperature_from_u_with(nH, u, x_guess, table, params, lookup):
+    """:func:`temperature_from_u` with x_e from ``lookup`` when it is not empty (and the
+    temperature range of the lookup)."""
     y = params[P_Y]
     U = u * (1.0 + 4.0 * y) / U_PER_T  # = T (1 + y + x_e)
-    T_min, T_max = table_T_range(params)
+    T_min, T_max = T_range(params, lookup)
     a = np.log(max(U / (2.0 + 3.0 * y), T_min))
     b = np.log(min(U / (1.0 + y), T_max))
     if U / (1.0 + y) < T_min * (1.0 - 1e-12):
@@ -163,26 +231,26 @@ def temperature_from_u(nH, u, x_guess, table, params):
     if U / (2.0 + 3.0 * y) > T_max * (1.0 + 1e-12):
         return T_max, 0.0, 2
     lnU = np.log(U)
-    ra = solve_equilibrium(nH, np.exp(a), x_guess, table, params)
-    fa = a + np.log(1.0 + y + ra[5]) - lnU
+    _, xa, _ = _xe_state(nH, np.exp(a), x_guess, table, params, lookup)
+    fa = a + np.log(1.0 + y + xa) - lnU
     if fa >= 0.0:
         if fa > 1e-12:
-            return T_min, ra[5], 1
-        return np.exp(a), ra[5], 0
-    rb = solve_equilibrium(nH, np.exp(b), ra[5], table, params)
-    fb = b + np.log(1.0 + y + rb[5]) - lnU
+            return T_min, xa, 1
+        return np.exp(a), xa, 0
+    _, xb, _ = _xe_state(nH, np.exp(b), xa, table, params, lookup)
+    fb = b + np.log(1.0 + y + xb) - lnU
     if fb <= 0.0:
         if fb < -1e-12:
-            return T_max, rb[5], 2
-        return np.exp(b), rb[5], 0
-    xe = rb[5]
+            return T_max, xb, 2
+        return np.exp(b), xb, 0
+    xe = xb
     # Illinois: b is the newest iterate, [a, b] always brackets the root
     for _ in range(MAX_ITER_T):
         c = (a * fb - b * fa) / (fb - fa)
-        rc = solve_equilibrium(nH, np.exp(c), xe, table, params)
-        if rc[6] < 0:
-            return np.exp(c), rc[5], -1
-        xe = rc[5]
+        _, xc, it = _xe_state(nH, np.exp(c), xe, table, params, lookup)
+        if it < 0:
+            return np.exp(c), xc, -1
+        xe = xc
         fc = c + np.log(1.0 + y + xe) - lnU
         if abs(fc) <= 0.1 * T_RTOL:  # dG/dlnT >= 1: a residual this small pins ln T as well
             return np.exp(c), xe, 0
@@ -194,6 +262,16 @@ def temperature_from_u(nH, u, x_guess, table, params):
         if abs(b - a) <= T_RTOL:
             return np.exp(c), xe, 0
     return np.exp(b), xe, -1
+
+
+@numba.njit(inline="always", **_JIT)
+def _xe_state(nH, T, x_guess, table, params, lookup):
+    """(0, x_e, n_iter): the equilibrium electron fraction alone (no cooling channels)."""
+    if lookup.size == 0:
+        r = solve_equilibrium(nH, T, x_guess, table, params)
+        return 0.0, r[5], r[6]
+    _, xe = lookup_state(nH, T, lookup)
+    return 0.0, xe, 0
 
 
 @numba.njit(parallel=True, **_JIT)

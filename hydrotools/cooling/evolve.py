@@ -23,7 +23,13 @@ import numba
 import numpy as np
 
 from hydrotools.constants import M_PROTON
-from hydrotools.cooling.cooling import net_cooling_at_T, table_T_range, temperature_from_u, u_of
+from hydrotools.cooling.cooling import (
+    NO_LOOKUP,
+    T_range,
+    net_cooling_state,
+    temperature_from_u_with,
+    u_of,
+)
 from hydrotools.cooling.equilibrium import P_X
 
 _JIT = {"cache": True, "nogil": True}
@@ -33,14 +39,15 @@ MAX_ITER = 200
 
 
 @numba.njit(inline="always", **_JIT)
-def _g(T, nH, rho, u_old, dt, xe, table, params):
-    net, xe_new, it = net_cooling_at_T(nH, T, xe, table, params)
+def _g(T, nH, rho, u_old, dt, xe, table, params, lookup):
+    net, xe_new, it = net_cooling_state(nH, T, xe, table, params, lookup)
     return u_of(T, xe_new, params) - u_old + dt * net / rho, xe_new, it
 
 
 @numba.njit(**_JIT)
 def cool_isochoric(u_old, rho, dt, table, params):
-    """One backward-Euler step of du/dt = -Lambda_net/rho at fixed density.
+    """One backward-Euler step of du/dt = -Lambda_net/rho at fixed density, with the
+    equilibrium solved at every temperature the root finder tries.
 
     Parameters
     ----------
@@ -60,15 +67,24 @@ def cool_isochoric(u_old, rho, dt, table, params):
         ``(u_new, T_new, status)``: status 0 on success, 1 when the floor u(T_min) was hit,
         2 when the ceiling u(T_max) was hit, -1 when an iteration bound was reached.
     """
+    return cool_isochoric_with(u_old, rho, dt, table, params, NO_LOOKUP)
+
+
+@numba.njit(**_JIT)
+def cool_isochoric_with(u_old, rho, dt, table, params, lookup):
+    """:func:`cool_isochoric` with Lambda_net and x_e interpolated from ``lookup`` (a packed
+    cooling table, :meth:`hydrotools.cooling.tables.CoolingTableLookup.packed`) when it is not
+    empty; the floor and ceiling are then the table's temperature range. ``params`` still
+    supplies X and y."""
     nH = params[P_X] * rho / M_PROTON
-    T_min, T_max = table_T_range(params)
-    T0, xe, st = temperature_from_u(nH, u_old, -1.0, table, params)
+    T_min, T_max = T_range(params, lookup)
+    T0, xe, st = temperature_from_u_with(nH, u_old, -1.0, table, params, lookup)
     if st < 0:
         return u_old, T0, -1
     if st != 0:  # u_old off the table: start from the clamped end of it
-        _, xe, _ = net_cooling_at_T(nH, T0, xe, table, params)
+        _, xe, _ = net_cooling_state(nH, T0, xe, table, params, lookup)
         u_old = u_of(T0, xe, params)
-    fa, xe, _ = _g(T0, nH, rho, u_old, dt, xe, table, params)
+    fa, xe, _ = _g(T0, nH, rho, u_old, dt, xe, table, params, lookup)
     if fa == 0.0 or dt == 0.0:
         return u_old, T0, 0
     # bracket: walk from T0 in the direction of the net rate until g changes sign
@@ -80,7 +96,7 @@ def cool_isochoric(u_old, rho, dt, table, params):
         b = a + step
         if (b <= end) if down else (b >= end):
             b = end
-        fb, xe, it = _g(np.exp(b), nH, rho, u_old, dt, xe, table, params)
+        fb, xe, it = _g(np.exp(b), nH, rho, u_old, dt, xe, table, params, lookup)
         if it < 0:
             return u_old, np.exp(b), -1
         if (fb <= 0.0) if down else (fb >= 0.0):
@@ -93,7 +109,7 @@ def cool_isochoric(u_old, rho, dt, table, params):
     # Illinois: b is the newest iterate, [a, b] always brackets the root
     for _ in range(MAX_ITER):
         c = (a * fb - b * fa) / (fb - fa)
-        fc, xe, it = _g(np.exp(c), nH, rho, u_old, dt, xe, table, params)
+        fc, xe, it = _g(np.exp(c), nH, rho, u_old, dt, xe, table, params, lookup)
         if it < 0:
             return u_old, np.exp(c), -1
         if abs(fc) <= 1e-15 * u_old:  # g is known to rounding only: stop at its noise level
@@ -142,7 +158,7 @@ def cool_parcel(u0, rho, t_out, step_fraction, max_steps, dlnT_record, table, pa
     u = u0
     t = 0.0
     steps = 0
-    T, xe, st = temperature_from_u(nH, u, -1.0, table, params)
+    T, xe, st = temperature_from_u_with(nH, u, -1.0, table, params, NO_LOOKUP)
     if st < 0:
         return 0, -1
     rec[0, 0], rec[0, 1], rec[0, 2] = t, u, T
@@ -150,7 +166,7 @@ def cool_parcel(u0, rho, t_out, step_fraction, max_steps, dlnT_record, table, pa
     lnT_last = np.log(T)
     for k in range(t_out.size):
         while t < t_out[k]:
-            net, xe, _ = net_cooling_at_T(nH, T, xe, table, params)
+            net, xe, _ = net_cooling_state(nH, T, xe, table, params, NO_LOOKUP)
             dt = t_out[k] - t
             if net != 0.0:
                 dt = min(dt, step_fraction * u * rho / abs(net))

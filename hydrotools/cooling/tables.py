@@ -211,7 +211,7 @@ class CoolingTableLookup:
     """
 
     def __init__(self, ds: xr.Dataset, redshift: float):
-        for name in ("cooling", "heating", "n_H", "T", "redshift"):
+        for name in ("cooling", "heating", "x_e", "n_H", "T", "redshift"):
             if name not in ds.variables:
                 raise DataFileError(f"not a cooling table: variable {name!r} is missing")
         zs = ds["redshift"].values
@@ -223,12 +223,27 @@ class CoolingTableLookup:
         sel = {"redshift": redshift}
         cool = ds["cooling"].interp(sel) if len(zs) > 1 else ds["cooling"].isel(redshift=0)
         heat = ds["heating"].interp(sel) if len(zs) > 1 else ds["heating"].isel(redshift=0)
+        x_e = ds["x_e"].interp(sel) if len(zs) > 1 else ds["x_e"].isel(redshift=0)
+        self.x_e = np.ascontiguousarray(x_e.values)
+        self.hydrogen_fraction = float(ds.attrs.get("hydrogen_fraction", np.nan))
+        self.uv_background_name = str(ds.attrs.get("uv_background_name", ""))
         self.log_cool = np.ascontiguousarray(np.log10(np.maximum(cool.values, _TINY)))
         self.log_heat = np.ascontiguousarray(np.log10(np.maximum(heat.values, _TINY)))
         self.lx = self._uniform(np.log10(ds["n_H"].values), "n_H")
         self.ly = self._uniform(np.log10(ds["T"].values), "T")
         self.nH_range = (float(ds["n_H"].values[0]), float(ds["n_H"].values[-1]))
         self.T_range = (float(ds["T"].values[0]), float(ds["T"].values[-1]))
+
+    @property
+    def packed(self) -> np.ndarray:
+        """The table as one flat float64 array for the numba kernels taking ``lookup``
+        (layout: :data:`hydrotools.cooling.cooling.L_HEADER`): its grid header, then
+        log10(cooling / n_H^2), log10(heating / n_H^2) and x_e over (n_H, T)."""
+        nx, ny = self.log_cool.shape
+        header = np.array([self.lx[0], self.lx[1], nx, self.ly[0], self.ly[1], ny], dtype=float)
+        return np.concatenate(
+            [header, self.log_cool.ravel(), self.log_heat.ravel(), self.x_e.ravel()]
+        )
 
     @staticmethod
     def _uniform(logs: np.ndarray, name: str) -> tuple[float, float]:

@@ -98,3 +98,31 @@ def test_fast_drops_are_sampled(cie):
     # between scheduled outputs no jump in ln T exceeds the record threshold by much
     assert np.max(np.abs(np.diff(lnT))) < 0.1
     assert ds["time"].values[0] == 0 and np.all(np.diff(ds["time"].values) > 0)
+
+
+@pytest.mark.parametrize("name", ["cie", "treecool_z0"])
+def test_table_lookup_step_matches_the_direct_step(name, request):
+    """The backward-Euler step with Lambda_net and x_e interpolated from a cooling table (the
+    SPH runs' table path) lands where the step with the equilibrium solved directly does.
+    The table is 0.1 dex in n_H and 0.01 dex in T, where the lookup of Lambda_net itself is
+    good to 0.5% (test_tables); a relative error e in Lambda moves T by at most ~e/2 per
+    e-fold in u for short steps and not at all at equilibrium, so 0.5% in T is the bound."""
+    from hydrotools.cooling.evolve import cool_isochoric, cool_isochoric_with
+    from hydrotools.cooling.tables import CoolingTableLookup, build_table, log_grid
+
+    model = request.getfixturevalue(name)
+    nH = log_grid(1e-5, 1e2, 0.1, "n_H", "cm^-3")
+    T = log_grid(10.0, 1e9, 0.01, "T", "K")
+    lookup = CoolingTableLookup(build_table(0.76, model.uvb, [0.0], nH, T), 0.0).packed
+    worst = 0.0
+    for n in (1e-4, 0.03, 0.1, 1.0, 30.0):
+        rho = n * M_PROTON / 0.76
+        for T0 in (2e4, 1e5, 1e6, 1e7):
+            u0 = float(model.internal_energy(n, T0))
+            t_cool = float(model.cooling_time(n, T0))
+            for f in (0.01, 0.3, 3.0, 100.0):
+                a = cool_isochoric(u0, rho, f * t_cool, model.table, model.params)
+                b = cool_isochoric_with(u0, rho, f * t_cool, model.table, model.params, lookup)
+                assert a[2] == b[2] == 0 or a[2] == b[2]
+                worst = max(worst, abs(b[1] / a[1] - 1))
+    assert worst < 5e-3, worst
