@@ -61,3 +61,67 @@ def flat_broadcast(*arrays: np.ndarray) -> tuple[list[np.ndarray], tuple[int, ..
     shape = np.broadcast_shapes(*(np.shape(a) for a in arrays))
     flat = [np.array(np.broadcast_to(a, shape), dtype=np.float64).ravel() for a in arrays]
     return flat, shape
+
+
+#: GADGET's default internal units: kpc, 1e10 Msun, km/s [cgs]
+GADGET_LENGTH_CM = 3.085678e21
+GADGET_MASS_G = 1.989e43
+GADGET_VELOCITY_CM_S = 1e5
+
+
+class UnitSystem:
+    """An SPH run's internal units, given by length, mass and velocity in cgs (GADGET's
+    ``UnitLength_in_cm``, ``UnitMass_in_g``, ``UnitVelocity_in_cm_per_s``); every other unit
+    follows from them. The one place where internal quantities become cgs and back.
+
+    Parameters
+    ----------
+    length, mass, velocity : float
+        The unit length [cm], mass [g] and velocity [cm s^-1]; each finite and > 0.
+
+    Raises
+    ------
+    InputError
+        Naming the entry that is zero, negative or not finite.
+    """
+
+    def __init__(
+        self,
+        length: float = GADGET_LENGTH_CM,
+        mass: float = GADGET_MASS_G,
+        velocity: float = GADGET_VELOCITY_CM_S,
+    ):
+        for name, v in (("length", length), ("mass", mass), ("velocity", velocity)):
+            if not (np.isfinite(v) and v > 0):
+                raise InputError(f"unit {name} must be finite and > 0, got {v!r}")
+        self.length = float(length)
+        self.mass = float(mass)
+        self.velocity = float(velocity)
+
+    @property
+    def time(self) -> float:
+        """Unit time [s] = length / velocity."""
+        return self.length / self.velocity
+
+    @property
+    def density(self) -> float:
+        """Unit density [g cm^-3] = mass / length^3."""
+        return self.mass / self.length**3
+
+    @property
+    def specific_energy(self) -> float:
+        """Unit specific energy [erg g^-1] = velocity^2."""
+        return self.velocity**2
+
+    @property
+    def energy(self) -> float:
+        """Unit energy [erg] = mass velocity^2."""
+        return self.mass * self.velocity**2
+
+    def gadget_attributes(self) -> dict[str, float]:
+        """The unit attributes GADGET-4 writes into a snapshot's ``Parameters`` group."""
+        return {
+            "UnitLength_in_cm": self.length,
+            "UnitMass_in_g": self.mass,
+            "UnitVelocity_in_cm_per_s": self.velocity,
+        }

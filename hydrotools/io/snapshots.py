@@ -39,6 +39,7 @@ def write_snapshot(
     units: dict[str, float],
     gas: dict[str, np.ndarray],
     parameters: dict[str, Any],
+    stars: dict[str, np.ndarray] | None = None,
 ) -> Path:
     """Write one snapshot atomically.
 
@@ -57,13 +58,17 @@ def write_snapshot(
         PartType0 datasets (Coordinates (N, 3), Velocities, Masses, ParticleIDs, ...).
     parameters : dict
         The run's parameter set, stored as JSON.
+    stars : dict of str to numpy.ndarray, optional
+        PartType4 datasets (Coordinates, Velocities, Masses, ParticleIDs,
+        StellarFormationTime); written (possibly empty) when given.
     """
     path = Path(path)
     n = len(gas["Masses"])
+    n_star = 0 if stars is None else len(stars["Masses"])
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             h = f.create_group("Header")
-            counts = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint64)
+            counts = np.array([n, 0, 0, 0, n_star, 0], dtype=np.uint64)
             h.attrs["NumPart_ThisFile"] = counts
             h.attrs["NumPart_Total"] = counts
             h.attrs["NumPart_Total_HighWord"] = np.zeros(6, dtype=np.uint32)
@@ -99,6 +104,10 @@ def write_snapshot(
             g = f.create_group("PartType0")
             for name, arr in gas.items():
                 g.create_dataset(name, data=arr)
+            if stars is not None:
+                g4 = f.create_group("PartType4")
+                for name, arr in stars.items():
+                    g4.create_dataset(name, data=arr)
     return path
 
 
@@ -109,7 +118,8 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
     -------
     dict
         ``time``, ``box`` (3,), ``periodic``, ``dim``, ``units`` (the three cgs factors),
-        ``parameters`` (dict; empty for other codes' files) and ``gas`` (name -> array).
+        ``parameters`` (dict; empty for other codes' files), ``gas`` and ``stars`` (PartType0
+        and PartType4: name -> array; empty when absent).
     """
     path = Path(path)
     if not path.is_file():
@@ -143,7 +153,10 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
                 if "hydrotools_parameters" in pa:
                     params = json.loads(pa["hydrotools_parameters"])
                 periodic = bool(int(np.asarray(pa.get("Periodic", 1)).ravel()[0]))
-            gas = {name: ds[...] for name, ds in f["PartType0"].items()} if "PartType0" in f else {}
+            gas, stars = (
+                {name: ds[...] for name, ds in f[group].items()} if group in f else {}
+                for group in ("PartType0", "PartType4")
+            )
             return {
                 "time": float(np.asarray(h["Time"]).ravel()[0]),
                 "box": box,
@@ -152,6 +165,7 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
                 "units": units,
                 "parameters": params,
                 "gas": gas,
+                "stars": stars,
             }
     except (OSError, KeyError) as exc:
         raise DataFileError(f"cannot read {path} as a GADGET-format snapshot: {exc}") from None

@@ -52,6 +52,9 @@ class Katz96SF:
         Energy per supernova [erg] (1e51).
     imf_slope, m_lo, m_hi, m_sn : float
         Power-law IMF (Salpeter 2.35 on 0.1-100 Msun) and the SN progenitor mass (8 Msun).
+    convergent_flow : bool
+        Require div v < 0 (Katz96's criterion; off for tests in static boxes, where div v is
+        zero up to noise).
     """
 
     c_star: float = 0.1
@@ -61,6 +64,7 @@ class Katz96SF:
     m_lo: float = 0.1
     m_hi: float = 100.0
     m_sn: float = 8.0
+    convergent_flow: bool = True
 
     def __post_init__(self) -> None:
         if not 0 < self.c_star <= 1:
@@ -93,6 +97,8 @@ class Katz96SF:
         """
         rho, nH, h, c, div_v, t_cool = np.broadcast_arrays(rho, nH, h, c_sound, div_v, t_cool)
         t_dyn = 1.0 / np.sqrt(4.0 * np.pi * G_NEWTON * rho)
-        eligible = (h / c > t_dyn) & (div_v < 0) & (nH > self.n_H_min)
+        eligible = (
+            (h / c > t_dyn) & ((div_v < 0) | (not self.convergent_flow)) & (nH > self.n_H_min)
+        )
         t_g = np.maximum(t_dyn, t_cool)
         return np.where(eligible, self.c_star * rho / t_g, 0.0)

@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import dataclasses
 
-from hydrotools.config import ConfigError, non_negative, one_of, param, positive, section
+from hydrotools.config import (
+    ConfigError,
+    non_negative,
+    one_of,
+    open_unit_interval,
+    param,
+    positive,
+    section,
+)
+from hydrotools.sfr.config import Katz96Config, SH03Config
+from hydrotools.units import GADGET_LENGTH_CM, GADGET_MASS_G, GADGET_VELOCITY_CM_S, UnitSystem
 
 
 @dataclasses.dataclass(frozen=True)
@@ -25,18 +35,77 @@ class SchemeConfig:
 
 @dataclasses.dataclass(frozen=True)
 class UnitsConfig:
-    """The run's unit system, in cgs (stored in every snapshot)."""
+    """The run's unit system in cgs, stored in every snapshot (GADGET's default: kpc,
+    1e10 Msun, km/s). Hydrodynamics alone is scale-free; the subgrid physics reads it."""
 
-    length: float = param(1.0, unit="cm", doc="unit length", check=positive)
-    mass: float = param(1.0, unit="g", doc="unit mass", check=positive)
-    velocity: float = param(1.0, unit="cm/s", doc="unit velocity", check=positive)
+    length: float = param(GADGET_LENGTH_CM, unit="cm", doc="unit length", check=positive)
+    mass: float = param(GADGET_MASS_G, unit="g", doc="unit mass", check=positive)
+    velocity: float = param(GADGET_VELOCITY_CM_S, unit="cm/s", doc="unit velocity", check=positive)
+
+    def system(self) -> UnitSystem:
+        """These units as a :class:`~hydrotools.units.UnitSystem`."""
+        return UnitSystem(self.length, self.mass, self.velocity)
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicsConfig:
+    """Cooling, star formation and winds in the box (``hydrotools.sph.subgrid``)."""
+
+    cooling: str = param(
+        "off",
+        doc="off | direct (equilibrium solved) | table (cooling_table interpolated)",
+        check=one_of("off", "direct", "table"),
+    )
+    cooling_table: str = param("", doc="netCDF table from `hydrotools cooling table` (table)")
+    off_table: str = param(
+        "error",
+        doc="gas off the table's n_H grid: error | clamp (counted, warned)",
+        check=one_of("error", "clamp"),
+    )
+    cooling_time_step: float = param(
+        0.0, doc="limit dt to this fraction of the cooling time (0: no limit)", check=non_negative
+    )
+    hydrogen_fraction: float = param(0.76, doc="hydrogen mass fraction X", check=open_unit_interval)
+    uvb: str = param("none", doc="UV background: none, katz96, treecool or a TREECOOL path")
+    redshift: float = param(
+        0.0, doc="redshift of the UV background and Compton", check=non_negative
+    )
+    star_formation: str = param(
+        "none", doc="none | sh03 | katz96", check=one_of("none", "sh03", "katz96")
+    )
+    stars_per_gas: int = param(2, doc="star particles each gas particle can spawn", check=positive)
+    winds: bool = param(False, doc="SH03 kinetic winds (star_formation: sh03)")
+    wind_free_travel: float = param(
+        20.0, unit="kpc", doc="wind particles stay decoupled for this length / v_w", check=positive
+    )
+    wind_recouple_density: float = param(
+        0.1,
+        doc="... or until their density falls below this fraction of rho_th",
+        check=open_unit_interval,
+    )
+    seed: int = param(1, doc="random seed of star formation and winds")
+    sh03: SH03Config = section(SH03Config)
+    katz96: Katz96Config = section(Katz96Config)
+
+    def __post_init__(self) -> None:
+        if self.cooling == "table" and not self.cooling_table:
+            raise ConfigError("cooling_table", "cooling: table needs a cooling_table file")
+        if self.winds and self.star_formation != "sh03":
+            raise ConfigError("winds", "SH03 winds need star_formation: sh03")
+
+    @property
+    def active(self) -> bool:
+        """Whether any subgrid physics is switched on."""
+        return self.cooling != "off" or self.star_formation != "none"
 
 
 @dataclasses.dataclass(frozen=True)
 class SPHRunConfig:
     """One SPH run: a test problem, the scheme, outputs."""
 
-    problem: str = param("sod", doc="sod | sedov | gresho", check=one_of("sod", "sedov", "gresho"))
+    problem: str = param(
+        "sod", doc="sod | sedov | gresho | box", check=one_of("sod", "sedov", "gresho", "box")
+    )
     dim: int = param(1, doc="dimensions (sod: 1 or 3; sedov: 3; gresho: 2)")
     resolution: int = param(
         200, doc="particles per unit length (sod: left state; others: box side)", check=positive
@@ -57,8 +126,14 @@ class SPHRunConfig:
         doc="sod in 3-D: relax glass cubes this many steps (0: lattices)",
         check=lambda n: None if n >= 0 else "must be >= 0",
     )
+    box_size: float = param(
+        1.0, doc="box: side of the periodic cube (internal length)", check=positive
+    )
+    box_nH: float = param(0.1, unit="cm^-3", doc="box: hydrogen density", check=positive)
+    box_T: float = param(1e6, unit="K", doc="box: initial temperature", check=positive)
     scheme: SchemeConfig = section(SchemeConfig)
     units: UnitsConfig = section(UnitsConfig)
+    physics: PhysicsConfig = section(PhysicsConfig)
 
     def __post_init__(self) -> None:
         if self.gamma <= 1.0:
@@ -67,7 +142,11 @@ class SPHRunConfig:
             raise ConfigError(
                 "ic_file", "the Sod tube is set up on lattices; use it with sedov or gresho"
             )
-        allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,)}[self.problem]
+        if self.physics.active and abs(self.gamma - 5.0 / 3.0) > 1e-12:
+            raise ConfigError("gamma", "cooling and star formation assume gamma = 5/3")
+        if self.physics.star_formation != "none" and self.problem != "box":
+            raise ConfigError("physics.star_formation", "star formation runs in problem: box")
+        allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,), "box": (3,)}[self.problem]
         if self.dim not in allowed:
             raise ConfigError(
                 "dim", f"{self.problem} runs in {' or '.join(map(str, allowed))}-D, got {self.dim}"

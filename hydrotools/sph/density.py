@@ -82,6 +82,7 @@ def density_loop(
     cell_pos,
     vel,
     mass,
+    m_src,
     H,
     n_ngb,
     kernel,
@@ -101,7 +102,8 @@ def density_loop(
     n_found,
     status,
 ):
-    """Solve the smoothing-length constraint for every particle (in parallel).
+    """Solve the smoothing-length constraint V_d H_i^d rho_i = N_ngb m_i for every particle
+    (in parallel), the sums taken over neighbours of mass ``m_src``.
 
     ``H`` is both the starting guess and the result. The neighbours within SEARCH_MARGIN x H
     are gathered once into a per-task buffer and every Newton iteration sums over it, so the
@@ -135,7 +137,7 @@ def density_loop(
                     m = _candidates(
                         pos[i], R, ranges, cell_pos, length, periodic, order, cj, cr, sep
                     )
-                r, dr = _mass_sums(h, m, cj, cr, mass, kernel, dim)
+                r, dr = _mass_sums(h, m, cj, cr, m_src, kernel, dim)
                 g = V * h**dim * r - target
                 dg = V * (dim * h ** (dim - 1) * r + h**dim * dr)
                 if g < 0.0:
@@ -169,7 +171,7 @@ def density_loop(
                         rr = cr[k]
                         _, dw = w_dw(kernel, dim, rr * inv)
                         j = cj[k]
-                        gfac = mass[j] * dw / rr  # grad_i W = dW/dr (x_i - x_j) / r
+                        gfac = m_src[j] * dw / rr  # grad_i W = dW/dr (x_i - x_j) / r
                         vx = vel[i, 0] - vel[j, 0]
                         vy = vel[i, 1] - vel[j, 1]
                         vz = vel[i, 2] - vel[j, 2]
@@ -212,6 +214,7 @@ def compute_density(
     lo: np.ndarray,
     length: np.ndarray,
     periodic: bool,
+    source_mass: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Densities, smoothing lengths and grad-h factors of all particles.
 
@@ -227,6 +230,10 @@ def compute_density(
     lo, length : numpy.ndarray, shape (3,)
         Box origin and size.
     periodic : bool
+    source_mass : numpy.ndarray, shape (N,), optional
+        The masses in the sums (default ``mass``): zero for particles that must not count as
+        neighbours (decoupled winds), which still get a density of the gas around them from
+        the constraint with their own ``mass``.
 
     Returns
     -------
@@ -250,6 +257,7 @@ def compute_density(
         pos[grid.order],
         vel,
         mass,
+        mass if source_mass is None else source_mass,
         H,
         n_ngb,
         kernel,

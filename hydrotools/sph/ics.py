@@ -108,6 +108,14 @@ def _particles(
     return _gas(pos, m, rho, P, params, vel)
 
 
+def uniform_box(n: int, params: SPHParams, rho: float, u: float) -> Particles:
+    """A uniform gas at rest on an n^3 lattice filling the periodic box of ``params``, at
+    density ``rho`` and specific energy ``u`` (internal units): the test box of the subgrid
+    physics, where the hydrodynamic forces vanish by symmetry."""
+    pos = _lattice_box(n, params)
+    return _particles(pos, rho, np.full(len(pos), (params.gamma - 1.0) * rho * u), params)
+
+
 def sedov(
     n: int,
     params: SPHParams,

@@ -102,6 +102,18 @@ class Particles:
     f_grad: np.ndarray = dataclasses.field(default=None, repr=False)
     div_v: np.ndarray = dataclasses.field(default=None, repr=False)
     balsara: np.ndarray = dataclasses.field(default=None, repr=False)
+    # subgrid state (hydrotools.sph.subgrid): time until which a wind particle stays
+    # hydrodynamically decoupled (None: no winds), star formation rate, cold gas fraction
+    wind_until: np.ndarray = dataclasses.field(default=None, repr=False)
+    sfr: np.ndarray = dataclasses.field(default=None, repr=False)
+    x_cold: np.ndarray = dataclasses.field(default=None, repr=False)
+
+    def decoupled(self) -> np.ndarray | None:
+        """Mask of the wind particles that are hydrodynamically decoupled now (None if none)."""
+        if self.wind_until is None:
+            return None
+        mask = self.wind_until > self.time
+        return mask if mask.any() else None
 
     @property
     def n(self) -> int:
@@ -195,6 +207,10 @@ def compute_forces(
     vel = p.vel if vel is None else vel
     thermal = p.thermal if thermal is None else thermal
     lo, length = domain(p, params)
+    # decoupled wind particles neither count as neighbours nor feel the gas (their density is
+    # still that of the gas around them)
+    decoupled = p.decoupled()
+    src = p.mass if decoupled is None else np.where(decoupled, 0.0, p.mass)
     dens = compute_density(
         p.pos,
         vel,
@@ -206,6 +222,7 @@ def compute_forces(
         lo,
         length,
         params.periodic,
+        source_mass=src,
     )
     p.H = dens["H"]
     p.rho = dens["rho"]
@@ -233,7 +250,7 @@ def compute_forces(
         p.pos,
         p.pos[grid.order],
         vel,
-        p.mass,
+        src,
         p.H,
         p.rho,
         p.P,
@@ -265,6 +282,9 @@ def compute_forces(
         p.dthermal,
         p.v_sig,
     )
+    if decoupled is not None:
+        p.acc[decoupled] = 0.0
+        p.dthermal[decoupled] = 0.0
 
 
 def courant_step(p: Particles, params: SPHParams) -> float:

@@ -1,0 +1,452 @@
+"""Subgrid physics in SPH runs: the one face between :mod:`hydrotools.sph` and
+:mod:`hydrotools.cooling` / :mod:`hydrotools.sfr` (GADGET-4's ``cooling_sfr`` layout).
+
+After each hydro step of length dt (operator split, after the closing kick) every coupled gas
+particle is updated at its own density:
+
+* **single-phase gas** cools (or is photo-heated) at fixed density by the backward-Euler
+  step of :func:`hydrotools.cooling.evolve.cool_isochoric_with` (Katz96 rates, the UV
+  background at the run's redshift; the equilibrium solved directly, or Lambda_net and x_e
+  interpolated from a ``hydrotools cooling table`` file);
+* **multiphase gas** (SH03, rho > rho_th) takes the quasi-static cold fraction x, star
+  formation time t* and effective energy u_eff of :func:`hydrotools.sfr.sh03.effective_state`
+  (SH03 eqs. 15-21), and its specific energy relaxes towards u_eff,
+
+      u(t + dt) = u_eff + (u(t) - u_eff) exp(-dt / tau),
+      tau = t* (1 - x) / (x beta (1 + A)),
+
+  the relaxation GADGET-2 and GADGET-4 use (the time on which the SN heating beta x rho / t*
+  times (1 + A) evaporates the cold phase back into equilibrium; SH03 section 3);
+* **star formation** is stochastic: a gas particle of mass m spawns a star particle of mass
+  m_* = m_0 / ``stars_per_gas`` (m_0: the initial gas particle mass; the whole particle when
+  m <= m_*) with probability
+
+      p = (m / m_*) [1 - exp(-r dt)],    r = (1 - beta) x / t*   (SH03 eq. 39)
+
+  or r = c_* / t_g with t_g = max(t_dyn, t_cool) for the Katz96 scheme (Katz96 eqs. 19-21,
+  whose supernova energy epsilon_SN m_* is then added to the gas at once); the expected mass
+  turned into stars per step is m [1 - exp(-r dt)] either way. A star takes the position and
+  velocity of its gas, so mass and momentum are conserved exactly;
+* **winds** (SH03 section 5): a multiphase particle is launched with probability
+  1 - exp(-eta (1 - beta) x dt / t*), so the launched mass is eta times the mass turned into
+  stars on average, kicked by v_w = sqrt(2 beta chi u_SN / (eta (1 - beta))) in a random
+  direction, and decoupled from the hydrodynamics until it has travelled
+  ``wind_free_travel`` (t = L / v_w) or its density falls below ``wind_recouple_density``
+  rho_th (GADGET's free-travel length and density factor).
+
+Inside, the microphysics is cgs; the particles are in the run's
+:class:`~hydrotools.units.UnitSystem`, converted here and nowhere else.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from hydrotools.constants import GAMMA, KPC, M_PROTON
+from hydrotools.cooling import CoolingModel, uvb_from_name
+from hydrotools.cooling.cooling import NO_LOOKUP, net_cooling_state, temperature_from_u_with
+from hydrotools.cooling.equilibrium import P_X
+from hydrotools.cooling.evolve import cool_isochoric_with
+from hydrotools.cooling.tables import CoolingTableLookup
+from hydrotools.errors import ConvergenceError, DataFileError, InputError
+from hydrotools.io.datasets import open_dataset
+from hydrotools.sfr.sh03 import S_BETA, S_RHOTH, effective_state
+from hydrotools.sfr.winds import wind_speed
+from hydrotools.sph import forces as F
+from hydrotools.sph.config import PhysicsConfig
+from hydrotools.sph.integrate import Particles, SPHParams, internal_energy, pressure
+from hydrotools.units import UnitSystem
+
+_JIT = {"cache": True, "nogil": True}
+
+
+@numba.njit(parallel=True, **_JIT)
+def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u, out_x, out_rate):
+    """Specific energies after a step of every gas particle (SH03 relaxation or cooling).
+
+    Parameters
+    ----------
+    u, rho : numpy.ndarray, shape (N,)
+        Specific energy [erg g^-1] and density [g cm^-3].
+    dt : float
+        Step [s].
+    active : numpy.ndarray of bool, shape (N,)
+        Particles to update (decoupled winds are left alone).
+    cooling, sh03 : bool
+        Cool single-phase gas; treat gas above rho_th (``s[S_RHOTH]``) as SH03 multiphase.
+    s, table, params, lookup : numpy.ndarray
+        SH03 vector, Katz96 rate table and parameters, packed cooling table (empty: direct).
+    out_u, out_x, out_rate : numpy.ndarray, shape (N,)
+        New specific energy, cold fraction x and star formation rate per unit mass
+        (1 - beta) x / t* [s^-1] (zero for single-phase gas).
+
+    Returns
+    -------
+    (n_failed, n_floor) : tuple of int
+        Particles whose cooling solve failed, and those that hit the table's temperature
+        floor or ceiling.
+    """
+    n = u.size
+    failed = np.zeros(n, dtype=np.int64)
+    floor = np.zeros(n, dtype=np.int64)
+    for i in numba.prange(n):
+        out_x[i] = 0.0
+        out_rate[i] = 0.0
+        out_u[i] = u[i]
+        if not active[i]:
+            continue
+        if sh03 and rho[i] > s[S_RHOTH]:
+            x, _, u_eff, t_star, A, st = effective_state(rho[i], s, table, params)
+            if st != 0:
+                failed[i] = 1
+            out_x[i] = x
+            out_rate[i] = (1.0 - s[S_BETA]) * x / t_star
+            if x > 0.0:
+                tau = t_star * (1.0 - x) / (x * s[S_BETA] * (1.0 + A))
+                out_u[i] = u_eff + (u[i] - u_eff) * np.exp(-dt / tau)
+            else:
+                out_u[i] = u_eff
+        elif cooling:
+            u_new, _, st = cool_isochoric_with(u[i], rho[i], dt, table, params, lookup)
+            out_u[i] = u_new
+            if st < 0:
+                failed[i] = 1
+            elif st > 0:
+                floor[i] = 1
+    return failed.sum(), floor.sum()
+
+
+@numba.njit(parallel=True, **_JIT)
+def cooling_times(u, rho, table, params, lookup, out_T, out_tcool):
+    """Temperature [K] and cooling time u rho / |Lambda_net| [s] of equilibrium gas."""
+    X = params[P_X]
+    for i in numba.prange(u.size):
+        nH = X * rho[i] / M_PROTON
+        T, xe, _ = temperature_from_u_with(nH, u[i], -1.0, table, params, lookup)
+        net, _, _ = net_cooling_state(nH, T, xe, table, params, lookup)
+        out_T[i] = T
+        out_tcool[i] = u[i] * rho[i] / abs(net) if net != 0.0 else np.inf
+
+
+@dataclasses.dataclass
+class Stars:
+    """Star particles (GADGET's PartType4), struct of arrays in internal units."""
+
+    pos: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
+    vel: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
+    mass: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    ids: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    formation_time: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def n(self) -> int:
+        """Number of star particles."""
+        return self.mass.size
+
+    def add(self, pos, vel, mass, ids, time: float) -> None:
+        """Append new stars formed at ``time``."""
+        self.pos = np.concatenate([self.pos, pos])
+        self.vel = np.concatenate([self.vel, vel])
+        self.mass = np.concatenate([self.mass, mass])
+        self.ids = np.concatenate([self.ids, ids])
+        self.formation_time = np.concatenate([self.formation_time, np.full(len(mass), time)])
+
+    def drift(self, dt: float, params: SPHParams) -> None:
+        """x += v dt (no forces act on stars in these boxes), wrapped into a periodic box."""
+        self.pos = self.pos + self.vel * dt
+        if params.periodic:
+            d = params.dim
+            self.pos[:, :d] %= params.length[:d]
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """PartType4 datasets."""
+        return {
+            "Coordinates": self.pos,
+            "Velocities": self.vel,
+            "Masses": self.mass,
+            "ParticleIDs": self.ids.astype(np.uint64),
+            "StellarFormationTime": self.formation_time,
+        }
+
+    @classmethod
+    def from_snapshot(cls, group: dict[str, np.ndarray]) -> Stars:
+        """Stars from a snapshot's PartType4 (empty when it has none)."""
+        if not group:
+            return cls()
+        return cls(
+            np.array(group["Coordinates"], dtype=float).reshape(-1, 3),
+            np.array(group["Velocities"], dtype=float).reshape(-1, 3),
+            np.array(group["Masses"], dtype=float),
+            np.array(group["ParticleIDs"], dtype=np.int64),
+            np.array(group["StellarFormationTime"], dtype=float),
+        )
+
+
+@dataclasses.dataclass
+class StepReport:
+    """What the subgrid physics did in one step (internal units unless named)."""
+
+    sfr: float = 0.0  # model rate sum_i r_i m_i at the start of the step [internal mass/time]
+    expected_star_mass: float = 0.0  # sum_i m_i [1 - exp(-r_i dt)]
+    star_mass: float = 0.0  # mass turned into stars
+    n_stars: int = 0
+    wind_mass: float = 0.0  # mass launched as winds
+    n_winds: int = 0
+    radiated_energy: float = 0.0  # sum m (u_before - u_after) of the cooling and relaxation
+    feedback_energy: float = 0.0  # Katz96 supernova energy added
+    off_table: int = 0  # particles clamped to the cooling table's n_H range
+
+
+class Subgrid:
+    """Cooling, star formation and winds for one SPH run.
+
+    Parameters
+    ----------
+    physics : PhysicsConfig
+    units : UnitSystem
+    gas_particle_mass : float
+        The initial gas particle mass m_0 [internal units] (m_* = m_0 / stars_per_gas).
+    """
+
+    def __init__(self, physics: PhysicsConfig, units: UnitSystem, gas_particle_mass: float):
+        self.cfg = physics
+        self.units = units
+        X = physics.hydrogen_fraction
+        self.cooling = CoolingModel(X, uvb_from_name(physics.uvb), physics.redshift)
+        self.lookup = NO_LOOKUP
+        self.nH_range = (0.0, np.inf)
+        if physics.cooling == "table":
+            self._load_table(Path(physics.cooling_table))
+        self.sh03 = None
+        self.s = np.zeros(9)
+        self.v_wind = 0.0
+        if physics.star_formation == "sh03":
+            self.sh03 = physics.sh03.model(X, physics.uvb, physics.redshift)
+            self.s = self.sh03.vector
+            if physics.winds:
+                v = wind_speed(self.sh03.params, physics.sh03.wind_eta, physics.sh03.wind_chi)
+                self.v_wind = v / units.velocity
+        self.katz96 = physics.katz96.model() if physics.star_formation == "katz96" else None
+        self.m_star = gas_particle_mass / physics.stars_per_gas
+
+    def _load_table(self, path: Path) -> None:
+        if not path.is_file():
+            raise InputError(f"physics.cooling_table: {path} does not exist")
+        ds = open_dataset(path)
+        lk = CoolingTableLookup(ds, self.cfg.redshift)
+        if not abs(lk.hydrogen_fraction - self.cfg.hydrogen_fraction) <= 1e-9:
+            raise DataFileError(
+                f"{path} was made with X = {lk.hydrogen_fraction!r}; the run declares "
+                f"physics.hydrogen_fraction = {self.cfg.hydrogen_fraction!r}"
+            )
+        if lk.uv_background_name != self.cooling.uvb.name:
+            raise DataFileError(
+                f"{path} was made with the UV background {lk.uv_background_name!r}; the run "
+                f"declares physics.uvb = {self.cfg.uvb!r} ({self.cooling.uvb.name!r})"
+            )
+        self.lookup = lk.packed
+        self.nH_range = lk.nH_range
+
+    # -- conversions ----------------------------------------------------------------------
+    def _cgs(self, p: Particles, prm: SPHParams) -> tuple[np.ndarray, np.ndarray]:
+        """Density [g cm^-3] and specific energy [erg g^-1] of the gas particles."""
+        return p.rho * self.units.density, internal_energy(p, prm) * self.units.specific_energy
+
+    def _set_energy(self, p: Particles, prm: SPHParams, u_cgs: np.ndarray) -> None:
+        u = u_cgs / self.units.specific_energy
+        if prm.formulation == F.ENTROPY:
+            p.thermal = (prm.gamma - 1.0) * u / p.rho ** (prm.gamma - 1.0)
+        else:
+            p.thermal = u
+        p.P = pressure(p.thermal, p.rho, prm)
+        p.c = np.sqrt(prm.gamma * p.P / p.rho)
+
+    def temperatures(self, p: Particles, prm: SPHParams) -> np.ndarray:
+        """Temperature [K] of every gas particle (equilibrium mu; the effective temperature
+        of multiphase gas)."""
+        T, _ = self._T_tcool(p, prm)
+        return T
+
+    def _T_tcool(self, p: Particles, prm: SPHParams) -> tuple[np.ndarray, np.ndarray]:
+        rho, u = self._cgs(p, prm)
+        T = np.empty(p.n)
+        t_cool = np.empty(p.n)
+        cooling_times(u, rho, self.cooling.table, self.cooling.params, self.lookup, T, t_cool)
+        return T, t_cool
+
+    def time_step(self, p: Particles, prm: SPHParams) -> float:
+        """The cooling-time limit ``cooling_time_step`` x min t_cool of single-phase gas
+        [internal time] (inf when off)."""
+        f = self.cfg.cooling_time_step
+        if f == 0.0 or self.cfg.cooling == "off":
+            return math.inf
+        _, t_cool = self._T_tcool(p, prm)
+        single = self._coupled(p)
+        if self.sh03 is not None:
+            single &= p.rho * self.units.density <= self.s[S_RHOTH]
+        if not single.any():
+            return math.inf
+        return f * float(np.min(t_cool[single])) / self.units.time
+
+    @staticmethod
+    def _coupled(p: Particles) -> np.ndarray:
+        dec = p.decoupled()
+        return np.ones(p.n, dtype=bool) if dec is None else ~dec
+
+    def _check_table_range(self, rho_cgs: np.ndarray, active: np.ndarray) -> int:
+        nH = self.cfg.hydrogen_fraction * rho_cgs / M_PROTON
+        lo, hi = self.nH_range
+        off = active & ((nH < lo * (1 - 1e-12)) | (nH > hi * (1 + 1e-12)))
+        n_off = int(off.sum())
+        if n_off and self.cfg.off_table == "error":
+            k = int(np.argmax(off))
+            raise InputError(
+                f"gas particle at n_H = {nH[k]:.4g} cm^-3 lies off the cooling table's n_H grid "
+                f"({lo:g} to {hi:g} cm^-3); extend the table or set physics.off_table: clamp"
+            )
+        if n_off:
+            warnings.warn(
+                f"{n_off} gas particles off the cooling table's n_H grid were clamped to it",
+                stacklevel=3,
+            )
+        return n_off
+
+    # -- the step ----------------------------------------------------------------------------
+    def apply(
+        self, p: Particles, stars: Stars, prm: SPHParams, dt: float, next_id: int
+    ) -> tuple[StepReport, int]:
+        """Cool, relax, form stars and launch winds over a step ``dt`` that has just been taken
+        (in place; gas particles turned into stars entirely are removed).
+
+        Returns the step's :class:`StepReport` and the next free particle ID.
+        """
+        rep = StepReport()
+        if p.wind_until is None:
+            p.wind_until = np.full(p.n, -np.inf)
+        self._recouple(p)
+        active = self._coupled(p)
+        rho, u = self._cgs(p, prm)
+        dt_s = dt * self.units.time
+        if self.cfg.cooling == "table":
+            rep.off_table = self._check_table_range(rho, active)
+        u_new, x, rate = np.empty(p.n), np.empty(p.n), np.empty(p.n)
+        failed, _ = gas_step(
+            u,
+            rho,
+            dt_s,
+            active,
+            self.cfg.cooling != "off",
+            self.sh03 is not None,
+            self.s,
+            self.cooling.table,
+            self.cooling.params,
+            self.lookup,
+            u_new,
+            x,
+            rate,
+        )
+        if failed:
+            raise ConvergenceError(f"the cooling solve failed for {failed} gas particles")
+        if self.katz96 is not None:
+            rate = self._katz96_rate(p, prm, rho, u, active)
+        rep.radiated_energy = float(np.sum(p.mass * (u - u_new))) / self.units.specific_energy
+        self._set_energy(p, prm, u_new)
+        p.x_cold = x
+        p.sfr = rate * self.units.time * p.mass  # internal mass per internal time
+        rep.sfr = float(p.sfr.sum())
+        if self.cfg.star_formation != "none":
+            next_id = self._form_stars(p, stars, prm, rate * dt_s, rep, next_id)
+        return rep, next_id
+
+    def _katz96_rate(self, p, prm, rho, u, active) -> np.ndarray:
+        """c_* / t_g [s^-1] of the gas that meets Katz96's criteria (zero elsewhere)."""
+        _, t_cool = self._T_tcool(p, prm) if self.cfg.cooling != "off" else (None, np.inf)
+        nH = self.cfg.hydrogen_fraction * rho / M_PROTON
+        c = np.sqrt(GAMMA * (GAMMA - 1.0) * u)
+        h = 0.5 * p.H * self.units.length  # Katz96's h is the seed's, half the support radius
+        div_v = p.div_v / self.units.time if p.div_v is not None else np.zeros(p.n)
+        rho_sfr = self.katz96.sfr_density(rho, nH, h, c, div_v, t_cool)
+        return np.where(active, rho_sfr / rho, 0.0)
+
+    def _rng(self, time: float) -> np.random.Generator:
+        """The random stream of the step ending at ``time``: a function of the seed and the
+        time alone, so a resumed run draws the same numbers."""
+        return np.random.default_rng([self.cfg.seed, int(np.float64(time).view(np.uint64))])
+
+    def _form_stars(self, p, stars, prm, r_dt, rep, next_id) -> int:
+        rng = self._rng(p.time)
+        draw_sf, draw_wind = rng.random(p.n), rng.random(p.n)
+        m = p.mass
+        m_star = np.minimum(self.m_star, m)
+        whole = m <= self.m_star * (1.0 + 1e-9)
+        prob = m / self.m_star * -np.expm1(-r_dt)
+        rep.expected_star_mass = float(np.sum(m * -np.expm1(-r_dt)))
+        form = (r_dt > 0) & (draw_sf < prob)
+        k = np.nonzero(form)[0]
+        if k.size:
+            mass = np.where(whole[k], m[k], m_star[k])
+            new_ids = np.where(whole[k], p.ids[k], next_id + np.arange(k.size))
+            next_id += k.size
+            stars.add(p.pos[k], p.vel[k], mass, new_ids, p.time)
+            p.mass = p.mass.copy()
+            p.mass[k] -= mass
+            rep.star_mass = float(mass.sum())
+            rep.n_stars = int(k.size)
+            if self.katz96 is not None:
+                rep.feedback_energy = self._feedback(p, prm, k, mass, whole[k])
+        if self.v_wind > 0:
+            self._launch_winds(p, r_dt, draw_wind, form & whole, rng, rep)
+        gone = form & whole
+        if gone.any():
+            p.reorder(np.nonzero(~gone)[0])
+        return next_id
+
+    def _feedback(self, p, prm, k, m_star, whole) -> float:
+        """Katz96 thermal feedback: epsilon_SN m_* into the gas left at each site (into the
+        nearest other gas particle where the whole particle became a star)."""
+        e_cgs = self.katz96.feedback_energy_per_mass * m_star * self.units.mass
+        target = k.copy()
+        if whole.any():
+            target[whole] = [self._nearest(p, i) for i in k[whole]]
+        _, u = self._cgs(p, prm)
+        du = np.zeros(p.n)
+        np.add.at(du, target, e_cgs / (p.mass[target] * self.units.mass))
+        self._set_energy(p, prm, u + du)
+        return float(e_cgs.sum()) / self.units.energy
+
+    @staticmethod
+    def _nearest(p: Particles, i: int) -> int:
+        d2 = np.sum((p.pos - p.pos[i]) ** 2, axis=1)
+        d2[i] = np.inf
+        d2[p.mass <= 0] = np.inf
+        return int(np.argmin(d2))
+
+    def _launch_winds(self, p, r_dt, draw, exclude, rng, rep) -> None:
+        eta = self.cfg.sh03.wind_eta
+        prob = -np.expm1(-eta * r_dt)
+        launch = (r_dt > 0) & (draw < prob) & ~exclude
+        k = np.nonzero(launch)[0]
+        if not k.size:
+            return
+        direction = rng.normal(size=(k.size, 3))
+        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+        p.vel = p.vel.copy()
+        p.vel[k] += self.v_wind * direction
+        travel = self.cfg.wind_free_travel * KPC / self.units.length
+        p.wind_until[k] = p.time + travel / self.v_wind
+        rep.wind_mass = float(p.mass[k].sum())
+        rep.n_winds = int(k.size)
+
+    def _recouple(self, p: Particles) -> None:
+        """End the decoupling of winds below the density limit."""
+        dec = p.decoupled()
+        if dec is None or self.sh03 is None or p.rho is None:
+            return
+        low = dec & (p.rho * self.units.density < self.cfg.wind_recouple_density * self.s[S_RHOTH])
+        p.wind_until[low] = -np.inf
