@@ -201,3 +201,67 @@ def plot_sph_profiles(result: dict, path: Path) -> Path:
     fig.suptitle(f"{result['problem']} at t = {result['time']:g}: {l1}", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_box(ds: xr.Dataset, reference: xr.Dataset | None, checks: dict, path: Path) -> Path:
+    """A subgrid test box against its stand-alone model.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The box's ``diagnostics.nc``.
+    reference : xarray.Dataset or None
+        For cooling boxes, the ``cooling evolve`` parcel of the same gas (time in yr, T in K).
+    checks : dict
+        :func:`hydrotools.sph.boxes.box_checks` of ``ds`` (quoted in the title).
+    path : Path
+        PNG to write.
+    """
+    from hydrotools.constants import M_SUN, YEAR
+
+    t_unit = float(ds.attrs["UnitLength_in_cm"]) / float(ds.attrs["UnitVelocity_in_cm_per_s"])
+    t_myr = ds["time"].values * t_unit / YEAR / 1e6
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    if reference is not None:
+        ax.plot(
+            reference["time"].values / 1e6,
+            reference["T"].values,
+            "k-",
+            lw=2.5,
+            alpha=0.4,
+            label="hydrotools cooling evolve (same gas)",
+        )
+        ax.plot(t_myr, ds["mean_temperature"].values, "C0.", ms=3, label="SPH box: mean T")
+        ax.set_yscale("log")
+        ax.set_ylabel("T [K]")
+        ax.set_title(
+            f"cooling box: |dT/T| <= {checks['max_T_error_smooth']:.2%} (smooth), crossing "
+            f"times <= {checks['max_crossing_time_error']:.1e}",
+            fontsize=9,
+        )
+    else:
+        m_unit = float(ds.attrs["UnitMass_in_g"]) / M_SUN
+        ax.plot(t_myr, ds["stellar_mass"].values * m_unit, "C0-", label="star particles")
+        ax.plot(
+            t_myr,
+            ds["expected_stellar_mass"].values * m_unit,
+            "k--",
+            label="integral of the model rate",
+        )
+        title = f"star formation: {checks['stellar_mass_sigma']:+.2f} sigma"
+        if "wind_mass" in ds and float(ds["wind_mass"][-1]) > 0:
+            eta = checks["eta"]
+            ax.plot(
+                t_myr,
+                ds["wind_mass"].values * m_unit / eta,
+                "C1-",
+                label=f"wind mass / eta (eta = {eta:g})",
+            )
+            title += f"; winds / (eta M*) {checks['wind_to_star_ratio'] / eta:.3f}"
+        ax.set_ylabel("mass [Msun]")
+        ax.set_title(title, fontsize=9)
+    ax.set_xlabel("t [Myr]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -118,6 +118,42 @@ def compare_cmd(snapshot, problem, output, force, as_json):
         click.echo(f"wrote {output}", err=as_json)  # keep stdout pure JSON with --json
 
 
+@sph.command("plot-box")
+@click.argument("diagnostics", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the plot (PNG): T(t) against the parcel model, or M*(t) against the rate.",
+)
+@click.option("--force", is_flag=True, help="Overwrite the plot if it exists.")
+@click.option("--json", "as_json", is_flag=True, help="Print the check numbers as JSON.")
+def plot_box_cmd(diagnostics, output, force, as_json):
+    """Check a subgrid test box (its DIAGNOSTICS.nc) against the stand-alone model."""
+    from hydrotools.io.datasets import open_dataset
+    from hydrotools.sph.boxes import box_checks, cooling_reference, run_config
+
+    if output is not None:
+        check_output(output, force)
+    if not diagnostics.is_file():
+        raise InputError(f"diagnostics file {diagnostics} does not exist")
+    ds = open_dataset(diagnostics)
+    checks = box_checks(ds)
+    if as_json:
+        click.echo(json.dumps(checks, indent=2))
+    else:
+        for k, v in checks.items():
+            click.echo(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
+    if output is not None:
+        from hydrotools.plotting import plot_box
+
+        cfg = run_config(ds)
+        ref = cooling_reference(ds, cfg) if cfg.physics.star_formation == "none" else None
+        plot_box(ds, ref, checks, output)
+        click.echo(f"wrote {output}", err=as_json)
+
+
 @sph.group("ic")
 def ic() -> None:
     """Initial conditions."""

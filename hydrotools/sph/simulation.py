@@ -209,17 +209,8 @@ CUMULATIVE = (
     "feedback_energy",
     "expected_stellar_mass",
     "wind_mass",
+    "n_wind_launches",
     "n_off_table",
-)
-#: per-step diagnostics of runs with subgrid physics
-PHYSICS_FIELDS = (
-    "sfr",
-    "stellar_mass",
-    "n_star_particles",
-    "mean_temperature",
-    "median_temperature",
-    "multiphase_mass",
-    *CUMULATIVE,
 )
 
 
@@ -256,7 +247,9 @@ def _diag_row(
     if sub is not None:
         T = sub.temperatures(p, prm)
         multiphase = p.x_cold > 0 if p.x_cold is not None else np.zeros(p.n, dtype=bool)
+        nH = sub.cfg.hydrogen_fraction * p.rho * sub.units.density / M_PROTON
         row.update(
+            mean_nH=float(np.average(nH, weights=p.mass)),
             sfr=float(p.sfr.sum()) if p.sfr is not None else 0.0,
             stellar_mass=float(stars.mass.sum()),
             n_star_particles=float(stars.n),
@@ -287,6 +280,7 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
         "stellar_mass": mass,
         "n_star_particles": "1",
         "mean_temperature": "K",
+        "mean_nH": "cm^-3",
         "median_temperature": "K",
         "multiphase_mass": mass,
         "radiated_energy": energy,
@@ -294,6 +288,7 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
         "expected_stellar_mass": mass,
         "wind_mass": mass,
         "n_off_table": "1",
+        "n_wind_launches": "1",
     }
     for ax in "xyz":
         unit_of[f"momentum_{ax}"] = f"{U.mass * U.velocity:.7g} g cm s^-1"
@@ -302,10 +297,12 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
         "mass": "total mass (gas and stars)",
         "sfr": "star formation rate of the gas (model rate)",
         "mean_temperature": "mass-weighted mean gas temperature",
+        "mean_nH": "mass-weighted mean hydrogen number density",
         "radiated_energy": "energy removed by cooling and multiphase relaxation (running total)",
         "feedback_energy": "Katz96 supernova energy added (running total)",
         "expected_stellar_mass": "running total of the expected mass turned into stars",
         "wind_mass": "mass launched in winds (running total)",
+        "n_wind_launches": "wind particles launched (running total)",
         "n_off_table": "particles clamped to the cooling table (running total)",
     }
     names = [n for n in rows[0] if n != "time"]
@@ -407,9 +404,15 @@ def run(
             totals["feedback_energy"] += rep.feedback_energy
             totals["expected_stellar_mass"] += rep.expected_star_mass
             totals["wind_mass"] += rep.wind_mass
+            totals["n_wind_launches"] += rep.n_winds
             totals["n_off_table"] += rep.off_table
             if p.n == 0:
                 raise ConvergenceError(f"every gas particle turned into stars by t = {p.time!r}")
+            if rep.n_stars or rep.n_winds:
+                # the accelerations were summed with the masses (and neighbours) before star
+                # formation and wind launches; recompute them so that the next kick keeps the
+                # pairwise antisymmetry, i.e. conserves momentum exactly
+                compute_forces(p, prm)
         steps += 1
         if steps > cfg.max_steps:
             raise ConvergenceError(f"more than max_steps = {cfg.max_steps} steps")
