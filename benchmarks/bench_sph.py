@@ -22,13 +22,18 @@ import platform
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from unittest import mock
 
 import numba
 import numpy as np
 
+from hydrotools.cooling import uvb_from_name
+from hydrotools.cooling.tables import build_table, log_grid
+from hydrotools.io.datasets import write_dataset
 from hydrotools.sph import density, forces, integrate
 from hydrotools.sph.density import compute_density
 from hydrotools.sph.ics import cubic_lattice
@@ -130,6 +135,55 @@ def bench_parts(p: Particles, repeat: int) -> None:
         print(f"{name:<44}{t / p.n * 1e6:>12.3f}{t / best['full kdk_step']:>9.0%}")
 
 
+def bench_physics(n: int, repeat: int, table: Path) -> None:
+    """Print the cost of the subgrid physics per step against the hydro step, on an n^3 box
+    of the ``box`` problem: cooling gas (n_H = 0.1 cm^-3, 1e6 K; direct and table path) and
+    SH03 star-forming gas (10 rho_th, table path for the single-phase gas)."""
+    from hydrotools.config import build
+    from hydrotools.sph.config import SPHRunConfig
+    from hydrotools.sph.simulation import gas_particle_mass, initial_conditions, scheme_params
+    from hydrotools.sph.subgrid import Stars, Subgrid
+
+    cases = (
+        ("cooling, direct", {"cooling": "direct"}, 0.1, 1e6),
+        ("cooling, table", {"cooling": "table", "cooling_table": str(table)}, 0.1, 1e6),
+        (
+            "SH03 + cooling, table",
+            {"cooling": "table", "cooling_table": str(table), "star_formation": "sh03"},
+            1.3,
+            1e5,
+        ),
+    )
+    print(
+        f"subgrid physics on a {n}^3 box, {numba.get_num_threads()} threads "
+        "(target: at most +30% on the hydro step, table path)"
+    )
+    print(f"{'physics':<24}{'hydro µs/part':>14}{'subgrid µs/part':>16}{'overhead':>10}")
+    for label, physics, nH, T in cases:
+        spec = {
+            "problem": "box",
+            "dim": 3,
+            "resolution": n,
+            "box_nH": nH,
+            "box_T": T,
+            "physics": physics,
+        }
+        cfg = build(SPHRunConfig, spec)
+        prm = scheme_params(cfg)
+        p = initial_conditions(cfg, prm)
+        compute_forces(p, prm)
+        sub = Subgrid(cfg.physics, cfg.units.system(), gas_particle_mass(cfg))
+        dt = 0.1 * courant_step(p, prm)
+        sub.apply(p, Stars(), prm, dt, 10**9)  # compile
+        hydro = best_time(lambda p=p, prm=prm, dt=dt: kdk_step(p, prm, dt), repeat)
+
+        def physics_step(p=p, prm=prm, sub=sub, dt=dt) -> None:
+            sub.apply(p, Stars(), prm, dt, 10**9)
+
+        phys = best_time(physics_step, repeat)
+        print(f"{label:<24}{hydro / p.n * 1e6:>14.2f}{phys / p.n * 1e6:>16.2f}{phys / hydro:>9.0%}")
+
+
 def probe(n: int) -> None:
     """Build and step an n^3 box once, print the peak RSS in bytes (``--memory-probe``)."""
     p = make_box(n)
@@ -180,6 +234,13 @@ def main(argv: list[str] | None = None) -> None:
     bench_step(p, args.repeat, threads)
     print()
     bench_parts(p, args.repeat)
+    print()
+    with tempfile.TemporaryDirectory() as tmp:
+        table = Path(tmp) / "table.nc"
+        nH = log_grid(1e-6, 1e4, 0.1, "n_H", "cm^-3")
+        T = log_grid(10.0, 1e9, 0.01, "T", "K")
+        write_dataset(build_table(0.76, uvb_from_name("none"), [0.0], nH, T), table, parameters={})
+        bench_physics(args.n, args.repeat, table)
     print(f"numba threading layer: {numba.threading_layer()}")
     numba.set_num_threads(max_threads)
 
