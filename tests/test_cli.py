@@ -255,3 +255,20 @@ def test_sfr_plot_refuses_other_datasets(tmp_path):
     run("cooling", "table", *SMALL, "-o", out)
     r = run("sfr", "plot", out, "-o", tmp_path / "p.png")
     assert r.exit_code == 2 and "not an sfr dataset" in r.output
+
+
+def test_sph_box_run_and_plot_box(tmp_path):
+    """`sph run` on the shipped SF box (shrunk with --set) and `sph plot-box`: JSON checks on
+    stdout, a PNG, and a clear error for a file that is not a box's diagnostics."""
+    out = tmp_path / "sf"
+    small = ["--set", "resolution=6", "--set", "t_end=0.02", "--set", "n_snapshots=1"]
+    r = run("sph", "run", "configs/sph/sf_box.yaml", "-o", out, *small)
+    assert r.exit_code == 0, r.output
+    png = tmp_path / "sf.png"
+    r = run("sph", "plot-box", out / "diagnostics.nc", "-o", png, "--json")
+    assert r.exit_code == 0, r.output
+    checks = json.loads(r.stdout)
+    assert {"stellar_mass_sigma", "expected_star_particles"} <= set(checks)
+    assert png.stat().st_size > 10_000
+    r = run("sph", "plot-box", out / "snapshot_000.hdf5")
+    assert r.exit_code == 2 and "not the diagnostics" in r.output
