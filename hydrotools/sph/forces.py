@@ -119,7 +119,7 @@ def force_loop(
     periodic,
     order,
     start,
-    H_cut,
+    R_search,
     big_cell_len,
     big_ncell,
     big_order,
@@ -139,10 +139,12 @@ def force_loop(
     signal velocities ``v_sig`` of every particle (in parallel over particles).
 
     Pairs interact when r_ij < max(H_i, H_j). Particle i searches the cells within
-    R_i = max(H_i, H_cut) (``cell_pos``: positions in the cells' order); the few particles
-    with H > H_cut sit in a second, coarser grid (cells of side H_big = their largest H;
-    ``big_order`` holds global indices) that each particle searches for pairs beyond R_i, so
-    each pair is found exactly once in O(N). ``balsara`` holds f^B_i (ones to switch it off).
+    ``R_search[i]`` (:func:`hydrotools.sph.integrate.search_radii`: at least H_i and every
+    H_j <= H_cut that can reach it; ``cell_pos``: positions in the cells' order); the few
+    particles with H > H_cut sit in a second, coarser grid (cells of side H_big = their
+    largest H; ``big_order`` holds global indices) that each particle searches for pairs
+    beyond R_i, so each pair is found exactly once in O(N). ``balsara`` holds f^B_i (ones to
+    switch it off).
     """
     n = pos.shape[0]
     inv_H = 1.0 / H
@@ -153,7 +155,7 @@ def force_loop(
         cr = np.empty(512)
         sep = np.empty((512, 3))
         for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
-            R = max(H[i], H_cut)
+            R = R_search[i]
             ranges, need = neighbour_ranges(pos[i], R, lo, cell_len, ncell, periodic, start)
             if need > cj.shape[0]:
                 cj = np.empty(2 * need, dtype=np.int64)

@@ -194,6 +194,34 @@ def sort_by_cell(p: Particles, params: SPHParams) -> None:
     p.reorder(grid.order)
 
 
+def search_radii(grid: CellGrid, H: np.ndarray, H_cut: float) -> np.ndarray:
+    """Per particle, the radius the force loop must search in ``grid``: max(H_i, M_c), M_c the
+    largest H <= H_cut among the cells close enough to the particle's cell c to hold a
+    neighbour j with r_ij < H_j <= H_cut (a max-filter of the per-cell largest H over
+    ceil(H_cut / cell side) cells each way). Where H is uniform this is H_i; a particle next
+    to larger-H gas searches as far as that gas reaches. Pairs with H_j > H_cut come from the
+    coarse grid of :func:`compute_forces`.
+    """
+    from scipy.ndimage import maximum_filter
+
+    counts = np.diff(grid.cell_start)
+    n_cells = counts.size
+    sorted_H = np.minimum(H[grid.order], H_cut)
+    hmax = np.zeros(n_cells)
+    filled = counts > 0
+    hmax[filled] = np.maximum.reduceat(sorted_H, grid.cell_start[:-1][filled])
+    k = np.where(grid.ncell > 1, np.ceil(H_cut / grid.cell_len).astype(np.int64), 0)
+    reach = maximum_filter(
+        hmax.reshape(tuple(grid.ncell)),
+        size=tuple(2 * k + 1),
+        mode="wrap" if grid.periodic else "constant",
+    ).ravel()
+    cell_of = np.repeat(np.arange(n_cells), counts)  # the cell of each sorted slot
+    R = np.empty(H.size)
+    R[grid.order] = np.maximum(H[grid.order], reach[cell_of])
+    return R
+
+
 def compute_forces(
     p: Particles,
     params: SPHParams,
@@ -239,6 +267,7 @@ def compute_forces(
     p.balsara = balsara
     H_cut = large_H(p.H)
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+    R_search = search_radii(grid, p.H, H_cut)
     big = np.nonzero(p.H > H_cut)[0]
     H_big = float(p.H[big].max()) if big.size else H_cut
     big_grid = CellGrid(p.pos[big], params.dim, lo, length, params.periodic, H_big)
@@ -266,7 +295,7 @@ def compute_forces(
         params.periodic,
         grid.order,
         grid.cell_start,
-        H_cut,
+        R_search,
         big_grid.cell_len,
         big_grid.ncell,
         big_order,
