@@ -6,7 +6,9 @@ The star-region pressure solves f(p) = f_L(p) + f_R(p) + (u_R - u_L) = 0 (Toro e
                          B_K = (gamma-1)/(gamma+1) p_K                          (eq. 4.21)
 * rarefaction (p <= p_K): f_K = 2 c_K / (gamma-1) [(p/p_K)^((gamma-1)/(2 gamma)) - 1]   (eq. 4.26)
 
-solved by Newton's method from the two-rarefaction guess (eq. 4.46) to |dp| / p < 1e-14; then
+solved by Newton's method from the two-rarefaction guess (eq. 4.46) to |dp| / p < 1e-14 in
+:func:`star_region`, compiled with numba so that the grid's Godunov flux
+(:mod:`hydrotools.grid.flux.exact`) runs the same code; then
 u* = (u_L + u_R)/2 + (f_R - f_L)/2 (eq. 4.9), rho*_K from the shock (eq. 4.50) or isentropic
 (eq. 4.53) relations, and the solution is sampled at x/t over all wave patterns (section 4.5).
 Vacuum generation, (2/(gamma-1))(c_L + c_R) <= u_R - u_L (eq. 4.40), is reported as
@@ -18,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numba
 import numpy as np
 
 from hydrotools.errors import ConvergenceError, InputError
@@ -127,19 +130,62 @@ class RiemannSolution:
         return rho, u, p
 
 
-def _f(p: float, st: State, g: float) -> tuple[float, float]:
-    """Toro's f_K(p) and its derivative (eqs. 4.21, 4.26, 4.37)."""
-    if p > st.p:
-        A = 2.0 / ((g + 1) * st.rho)
-        B = (g - 1) / (g + 1) * st.p
+@numba.njit(cache=True)
+def pressure_function(
+    p: float, rho_k: float, p_k: float, c_k: float, g: float
+) -> tuple[float, float]:
+    """Toro's f_K(p) and its derivative f_K'(p) for one side K (eqs. 4.21, 4.26, 4.37)."""
+    if p > p_k:
+        A = 2.0 / ((g + 1) * rho_k)
+        B = (g - 1) / (g + 1) * p_k
         sq = math.sqrt(A / (p + B))
-        return (p - st.p) * sq, sq * (1.0 - 0.5 * (p - st.p) / (B + p))
-    c = math.sqrt(g * st.p / st.rho)
-    ratio = p / st.p
+        return (p - p_k) * sq, sq * (1.0 - 0.5 * (p - p_k) / (B + p))
+    ratio = p / p_k
     return (
-        2.0 * c / (g - 1) * (ratio ** ((g - 1) / (2 * g)) - 1.0),
-        1.0 / (st.rho * c) * ratio ** (-(g + 1) / (2 * g)),
+        2.0 * c_k / (g - 1) * (ratio ** ((g - 1) / (2 * g)) - 1.0),
+        1.0 / (rho_k * c_k) * ratio ** (-(g + 1) / (2 * g)),
     )
+
+
+@numba.njit(cache=True)
+def star_region(
+    rho_l: float,
+    u_l: float,
+    p_l: float,
+    rho_r: float,
+    u_r: float,
+    p_r: float,
+    g: float,
+) -> tuple[float, float, int]:
+    """Star-region pressure and velocity (p*, u*) and the Newton iterations used.
+
+    Newton's method on f(p) = f_L(p) + f_R(p) + u_R - u_L = 0 (Toro eq. 4.5) from the
+    two-rarefaction guess (eq. 4.46) to |dp| <= 1e-14 (p_new + p); u* from eq. 4.9. Returns
+    iterations = -1 if 100 iterations did not converge. States must have rho, p > 0; a
+    vacuum-generating pair (eq. 4.40) drives p towards 0 by halving and reports -1.
+    """
+    c_l = math.sqrt(g * p_l / rho_l)
+    c_r = math.sqrt(g * p_r / rho_r)
+    du = u_r - u_l
+    z = (g - 1) / (2 * g)
+    base = (c_l + c_r - 0.5 * (g - 1) * du) / (c_l / p_l**z + c_r / p_r**z)
+    p = max(base, 0.0) ** (1 / z)  # eq. 4.46
+    p = max(p, 1e-14 * min(p_l, p_r))
+    iterations = -1
+    for k in range(100):
+        f_l, d_l = pressure_function(p, rho_l, p_l, c_l, g)
+        f_r, d_r = pressure_function(p, rho_r, p_r, c_r, g)
+        p_new = p - (f_l + f_r + du) / (d_l + d_r)
+        if p_new <= 0:
+            p_new = 0.5 * p
+        if abs(p_new - p) <= 1e-14 * (p_new + p):
+            p = p_new
+            iterations = k + 1
+            break
+        p = p_new
+    f_l, _ = pressure_function(p, rho_l, p_l, c_l, g)
+    f_r, _ = pressure_function(p, rho_r, p_r, c_r, g)
+    return p, 0.5 * (u_l + u_r) + 0.5 * (f_r - f_l), iterations
 
 
 def solve_riemann(
@@ -167,26 +213,9 @@ def solve_riemann(
             f"the states generate a vacuum: 2/(gamma-1)(c_L + c_R) = {2 / (g - 1) * (cL + cR):.6g} "
             f"<= u_R - u_L = {du:.6g} (Toro eq. 4.40)"
         )
-    z = (g - 1) / (2 * g)
-    p = ((cL + cR - 0.5 * (g - 1) * du) / (cL / L.p**z + cR / R.p**z)) ** (1 / z)  # eq. 4.46
-    p = max(p, 1e-14 * min(L.p, R.p))
-    iterations = 0
-    for _ in range(100):
-        iterations += 1
-        fL, dL = _f(p, L, g)
-        fR, dR = _f(p, R, g)
-        p_new = p - (fL + fR + du) / (dL + dR)
-        if p_new <= 0:
-            p_new = 0.5 * p
-        if abs(p_new - p) <= 1e-14 * (p_new + p):
-            p = p_new
-            break
-        p = p_new
-    else:
+    p, u, iterations = star_region(L.rho, L.u, L.p, R.rho, R.u, R.p, g)
+    if iterations < 0:
         raise ConvergenceError("the star-pressure Newton iteration did not converge")
-    fL, _ = _f(p, L, g)
-    fR, _ = _f(p, R, g)
-    u = 0.5 * (L.u + R.u) + 0.5 * (fR - fL)
 
     def rho_star(st: State) -> float:
         ratio = p / st.p
