@@ -1,0 +1,38 @@
+"""Piecewise-linear reconstruction with the minmod limiter (Roe 1986).
+
+d_m Q_l = minmod(Q_l - Q_{l-1}, Q_{l+1} - Q_l): the smaller one-sided difference when both
+have the same sign, else 0; the face values are Q_l -/+ d_m Q_l / 2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+STENCIL = 1
+
+
+@numba.njit(cache=True, inline="always")
+def slope(q_m: float, q_0: float, q_p: float) -> float:
+    """minmod(Q_l - Q_{l-1}, Q_{l+1} - Q_l)."""
+    d_l = q_0 - q_m
+    d_r = q_p - q_0
+    if d_l * d_r <= 0.0:
+        return 0.0
+    return math.copysign(min(abs(d_l), abs(d_r)), d_l)
+
+
+@numba.njit(cache=True)
+def reconstruct(w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray) -> None:
+    """Face values of cells ``lo..hi-1`` of a row of primitives ``w`` (nvar, n).
+
+    ``wm[:, i]`` on the left face of cell i, ``wp[:, i]`` on its right face; reads cells
+    lo-1..hi.
+    """
+    for k in range(w.shape[0]):
+        for i in range(lo, hi):
+            d = slope(w[k, i - 1], w[k, i], w[k, i + 1])
+            wm[k, i] = w[k, i] - 0.5 * d
+            wp[k, i] = w[k, i] + 0.5 * d
