@@ -12,6 +12,7 @@ import click
 from hydrotools._version import __version__
 from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.cli.cooling import cooling
+from hydrotools.cli.grid import grid
 from hydrotools.cli.sfr import sfr
 from hydrotools.cli.sph import sph
 
@@ -28,5 +29,6 @@ def main() -> None:
 
 
 main.add_command(cooling)
+main.add_command(grid)
 main.add_command(sfr)
 main.add_command(sph)

@@ -1,0 +1,78 @@
+"""``hydrotools grid ...``: finite-volume runs from a config."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hydrotools.cli.common import command_line, load
+from hydrotools.errors import InputError
+from hydrotools.grid.config import GridRunConfig
+from hydrotools.grid.simulation import floor_report, output_times, run
+
+
+@click.group()
+def grid() -> None:
+    """Eulerian finite-volume hydrodynamics on a uniform mesh (Godunov-type schemes)."""
+
+
+@grid.command("run")
+@click.argument("config_path", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Output folder (default: results/grid/<config name>).",
+)
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY.PATH=VALUE",
+    help="Override a config entry (repeatable), e.g. --set cells=[400].",
+)
+@click.option("--resume", is_flag=True, help="Continue from the last output in the folder.")
+@click.option("--force", is_flag=True, help="Overwrite the outputs of an earlier run.")
+def run_cmd(config_path, output, overrides, resume, force):
+    """Run the problem of CONFIG_PATH, writing output_NNNN.nc over (time, x[, y, z]).
+
+    Also writes diagnostics.nc (box totals, dt, floor counters per step). The floors and
+    first-order fallbacks that acted are printed at the end.
+    """
+    if not config_path.is_file():
+        raise InputError(f"config file {config_path} does not exist")
+    cfg = load(GridRunConfig, config_path, overrides)
+    out = output or Path("results") / "grid" / config_path.stem
+    existing = sorted(out.glob("output_*.nc")) if out.exists() else []
+    if existing and not (resume or force):
+        raise InputError(
+            f"{out} already holds outputs; pass --resume to continue or --force to start over"
+        )
+    if force and not resume:
+        for f in [*existing, out / "diagnostics.nc"]:
+            f.unlink(missing_ok=True)
+    t_end = float(output_times(cfg)[-1])
+    status = {"text": ""}
+    with click.progressbar(
+        length=1000,
+        label=f"grid {cfg.problem} {'x'.join(map(str, cfg.cells))}",
+        show_eta=True,
+        item_show_func=lambda _: status["text"],
+    ) as bar:
+        done = [0]
+
+        def progress(step: int, t: float, dt: float) -> None:
+            k = int(1000 * t / t_end)
+            if k > done[0]:
+                status["text"] = f"step {step} t={t:.4g}/{t_end:g} dt={dt:.2e}"
+                bar.update(k - done[0])
+                done[0] = k
+
+        result = run(cfg, out, resume=resume, progress=progress, command=command_line())
+    click.echo(
+        f"wrote {cfg.n_outputs + 1} outputs and diagnostics.nc to {out} "
+        f"(t = {result.time:g}, {result.steps} steps)"
+    )
+    click.echo(f"floors and fallbacks: {floor_report(result.counters)}")
