@@ -201,3 +201,68 @@ def plot_sph_profiles(result: dict, path: Path) -> Path:
     fig.suptitle(f"{result['problem']} at t = {result['time']:g}: {l1}", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_method_comparison(result: dict, path: Path) -> Path:
+    """SPH and grid side by side (:func:`hydrotools.compare.compare`).
+
+    ``sod``: density, velocity and pressure profiles of each method against the exact
+    solution. ``kh``: the mode amplitude M(t) of each method on a log axis, with the slope of
+    linear theory drawn through the grid's amplitude at the start of the fit window.
+    """
+    runs = result["results"]
+    if result["problem"] == "sod":
+        fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+        for ax, key, name in zip(
+            axes, ("rho", "v", "P"), ("density", "v_x", "pressure"), strict=True
+        ):
+            for m, r in runs.items():
+                prof = r["profile"]
+                style = "-" if m == "grid" else "."
+                ax.plot(prof["x"], prof[key], style, ms=2, lw=1, label=f"{m} ({r['resolution']})")
+            any_run = next(iter(runs.values()))
+            ax.plot(any_run["profile"]["x"], any_run["exact"][key], "k-", lw=0.8, label="exact")
+            ax.set_xlabel("x - x_interface + 0.5")
+            ax.set_ylabel(name)
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(fontsize=7)
+        fig.suptitle(
+            "Sod, t = 0.2: "
+            + "; ".join(
+                f"{m} L1(rho) = {r['L1']['rho']:.3g}, {r['seconds']:.1f} s" for m, r in runs.items()
+            ),
+            fontsize=10,
+        )
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.8))
+        sigma = result["growth_rate_linear"]
+        lo, hi = result["fit_window"]
+        for m, r in runs.items():
+            ax.semilogy(
+                r["t"],
+                r["amplitude"],
+                "-" if m == "grid" else "o-",
+                ms=3,
+                lw=1,
+                label=f"{m} ({r['resolution']}): sigma = {r['growth_rate']:.3g}",
+            )
+        ref = runs.get("grid") or next(iter(runs.values()))
+        m0 = float(np.interp(lo, ref["t"], ref["amplitude"]))
+        tt = np.linspace(lo - 0.3, hi + 0.3, 50)
+        ax.semilogy(
+            tt,
+            m0 * np.exp(sigma * (tt - lo)),
+            "k--",
+            lw=1,
+            label=f"linear theory: sigma = {sigma:.3g}",
+        )
+        ax.axvspan(lo, hi, color="0.9", zorder=0)
+        ax.set_xlabel("t")
+        ax.set_ylabel("mode amplitude M")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(
+            "Kelvin-Helmholtz (McNally et al. 2012): growth of the seeded mode", fontsize=10
+        )
+    fig.tight_layout()
+    return _save(fig, path)

@@ -36,7 +36,9 @@ class UnitsConfig:
 class SPHRunConfig:
     """One SPH run: a test problem, the scheme, outputs."""
 
-    problem: str = param("sod", doc="sod | sedov | gresho", check=one_of("sod", "sedov", "gresho"))
+    problem: str = param(
+        "sod", doc="sod | sedov | gresho | kh", check=one_of("sod", "sedov", "gresho", "kh")
+    )
     dim: int = param(1, doc="dimensions (sod: 1 or 3; sedov: 3; gresho: 2)")
     resolution: int = param(
         200, doc="particles per unit length (sod: left state; others: box side)", check=positive
@@ -51,7 +53,9 @@ class SPHRunConfig:
     dt_min: float = param(
         1e-10, doc="time-step floor: a step below it stops the run", check=positive
     )
-    ic_file: str = param("", doc="positions from a glass (hydrotools sph ic glass); sedov, gresho")
+    ic_file: str = param(
+        "", doc="positions from a glass (hydrotools sph ic glass); sedov, gresho, kh"
+    )
     glass_steps: int = param(
         0,
         doc="sod in 3-D: relax glass cubes this many steps (0: lattices)",
@@ -67,7 +71,7 @@ class SPHRunConfig:
             raise ConfigError(
                 "ic_file", "the Sod tube is set up on lattices; use it with sedov or gresho"
             )
-        allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,)}[self.problem]
+        allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,), "kh": (2,)}[self.problem]
         if self.dim not in allowed:
             raise ConfigError(
                 "dim", f"{self.problem} runs in {' or '.join(map(str, allowed))}-D, got {self.dim}"

@@ -200,3 +200,30 @@ def make_glass(
     p.vel[:] = 0.0
     p.time = 0.0
     return p
+
+
+def kelvin_helmholtz(
+    n: int,
+    params: SPHParams,
+    pos: np.ndarray | None = None,
+    pressure: float = 2.5,
+    perturbation: float = 0.01,
+) -> Particles:
+    """McNally et al. (2012) smooth-interface Kelvin-Helmholtz set-up in the unit periodic square.
+
+    Particles on an n^2 lattice (or at ``pos``) carry masses m_i = rho(y_i) / n^2, so that the
+    density follows the smooth profile of :func:`hydrotools.exact.kelvin_helmholtz.profiles`
+    without stretching the lattice; v_x from the same profile, v_y = perturbation sin(4 pi x),
+    uniform pressure.
+    """
+    from hydrotools.exact.kelvin_helmholtz import profiles
+
+    pos = _lattice_box(n, params) if pos is None else np.array(pos, dtype=float)
+    rho, vx = profiles(pos[:, 1])
+    vel = np.zeros((len(pos), 3))
+    vel[:, 0] = vx
+    vel[:, 1] = perturbation * np.sin(4 * np.pi * pos[:, 0])
+    p = _gas(pos, 1.0, rho, np.full(len(pos), pressure), params, vel)
+    p.mass = rho * float(np.prod(params.box[:2])) / len(pos)
+    p.H = (params.n_ngb * p.mass / (VOLUME[1] * rho)) ** 0.5
+    return p

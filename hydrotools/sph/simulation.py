@@ -37,9 +37,12 @@ from hydrotools.sph.kernels import KERNELS
 
 def scheme_params(cfg: SPHRunConfig) -> SPHParams:
     """The SPHParams a config describes (box from the problem)."""
-    box = {"sod": (2.0, 0.25, 0.25), "sedov": (1.0, 1.0, 1.0), "gresho": (1.0, 1.0, 1.0)}[
-        cfg.problem
-    ]
+    box = {
+        "sod": (2.0, 0.25, 0.25),
+        "sedov": (1.0, 1.0, 1.0),
+        "gresho": (1.0, 1.0, 1.0),
+        "kh": (1.0, 1.0, 1.0),
+    }[cfg.problem]
     s = cfg.scheme
     return SPHParams(
         dim=cfg.dim,
@@ -82,6 +85,8 @@ def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
         pos *= scale
     if cfg.problem == "sedov":
         return ics.sedov(cfg.resolution, prm, pos=pos)
+    if cfg.problem == "kh":
+        return ics.kelvin_helmholtz(cfg.resolution, prm, pos=pos)
     return ics.gresho(cfg.resolution, prm, pos=pos)
 
 
