@@ -41,8 +41,9 @@ class RiemannConfig:
 class WaveConfig:
     """Smooth periodic waves along x for convergence tests.
 
-    ``advection``: rho = rho0 (1 + amplitude sin(2 pi x / L)) carried at velocity ``velocity``
-    through uniform pressure ``pressure``. ``sound_wave``: a right-moving linear sound wave of
+    ``advection``: rho = rho0 (1 + amplitude sin(2 pi sum_d x_d / L_d)) carried at velocity
+    ``velocity`` along every axis (the box diagonal in 2-D and 3-D) through uniform pressure
+    ``pressure``. ``sound_wave``: a right-moving linear sound wave of
     relative density amplitude ``amplitude`` on rho0, pressure ``pressure`` at rest.
     """
 
@@ -122,6 +123,12 @@ class GridRunConfig:
         for d, L in enumerate(self.box):
             if not L > 0:
                 raise ConfigError(f"box[{d}]", f"must be > 0, got {L!r}")
+        if self.integrator == "euler" and self.reconstruction != "constant":
+            raise ConfigError(
+                "integrator",
+                "euler (the seed's update with face values at t^n) is stable only with "
+                f"reconstruction: constant, not {self.reconstruction!r}; use muscl_hancock",
+            )
         if self.problem == "kh" and self.dim != 2:
             raise ConfigError("dim", f"kh runs in 2-D, got {self.dim}")
         if self.problem in ("advection", "sound_wave", "kh") and any(

@@ -62,8 +62,10 @@ def initial_state(cfg: GridRunConfig, mesh: Mesh) -> np.ndarray:
         return from_primitive(mesh, rho, (vx,), p, g)
     if cfg.problem == "advection":
         w = cfg.wave
-        rho = w.rho0 * (1 + w.amplitude * np.sin(2 * np.pi * x / mesh.box[0]))
-        return from_primitive(mesh, rho, (zeros + w.velocity,), zeros + w.pressure, g)
+        phase = sum(grids[d] / mesh.box[d] for d in range(mesh.dim))
+        rho = w.rho0 * (1 + w.amplitude * np.sin(2 * np.pi * phase))
+        vel = tuple(zeros + w.velocity for _ in range(mesh.dim))
+        return from_primitive(mesh, rho, vel, zeros + w.pressure, g)
     if cfg.problem == "sound_wave":
         w = cfg.wave
         rho, vx, p = sound_wave_state(x, 0.0, w.rho0, w.pressure, w.amplitude, g, mesh.box[0])

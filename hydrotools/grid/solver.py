@@ -141,6 +141,13 @@ class Scheme:
             raise InputError(f"unknown flux {self.flux!r}; use one of {', '.join(FLUXES)}")
         if not 0.0 < self.cfl <= 1.0:
             raise InputError(f"the CFL number must lie in (0, 1], got {self.cfl!r}")
+        if self.integrator not in ("muscl_hancock", "euler"):
+            raise InputError(f"unknown integrator {self.integrator!r}; use muscl_hancock or euler")
+        if self.integrator == "euler" and self.reconstruction != "constant":
+            raise InputError(
+                "the euler integrator is stable only with the constant reconstruction, "
+                f"not {self.reconstruction!r}"
+            )
         for b in self.boundaries:
             if b not in BOUNDARY_CODES:
                 raise InputError(f"unknown boundary {b!r}; use one of {', '.join(BOUNDARY_CODES)}")
