@@ -130,7 +130,7 @@ class RiemannSolution:
         return rho, u, p
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def pressure_function(
     p: float, rho_k: float, p_k: float, c_k: float, g: float
 ) -> tuple[float, float]:
@@ -147,7 +147,7 @@ def pressure_function(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def star_region(
     rho_l: float,
     u_l: float,

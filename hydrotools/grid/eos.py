@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def primitive(
     rho: float, m_n: float, m_t1: float, m_t2: float, E: float, gamma: float
 ) -> tuple[float, float, float, float, float]:
@@ -23,7 +23,7 @@ def primitive(
     return rho, u, v, w, p
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def conserved(
     rho: float, u: float, v: float, w: float, p: float, gamma: float
 ) -> tuple[float, float, float, float, float]:
@@ -31,7 +31,7 @@ def conserved(
     return rho, rho * u, rho * v, rho * w, p / (gamma - 1.0) + 0.5 * rho * (u * u + v * v + w * w)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def physical_flux(
     rho: float, u: float, v: float, w: float, p: float, gamma: float
 ) -> tuple[float, float, float, float, float]:

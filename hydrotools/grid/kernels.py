@@ -14,7 +14,9 @@ or accumulates dt/dx [F(l + 1/2) - F(l - 1/2)] for an unsplit step. Reconstructi
 are selected by their index in :data:`~hydrotools.grid.reconstruct.RECONSTRUCTIONS` and
 :data:`~hydrotools.grid.flux.FLUXES`: numba can cache a kernel to disk only when its arguments
 are plain values, not functions, so the choice is an integer and the dispatch is the two small
-functions below.
+functions below. Every kernel is compiled with ``error_model="numpy"``: a division by zero
+gives inf or nan instead of raising, which spares a test per division (about half the time of
+a sweep); :func:`hydrotools.grid.solver.evolve` stops on a state that is no longer finite.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ NVAR = 5
 N_COUNTERS = 3
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _reconstruct(code: int, w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray):
     if code == 0:
         constant.reconstruct(w, lo, hi, wm, wp)
@@ -47,7 +49,7 @@ def _reconstruct(code: int, w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp:
         ppm.reconstruct(w, lo, hi, wm, wp)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _flux(code: int, wl: np.ndarray, wr: np.ndarray, i_l: int, i_r: int, g: float):
     a = (wl[0, i_l], wl[1, i_l], wl[2, i_l], wl[3, i_l], wl[4, i_l])
     b = (wr[0, i_r], wr[1, i_r], wr[2, i_r], wr[3, i_r], wr[4, i_r])
@@ -58,7 +60,7 @@ def _flux(code: int, wl: np.ndarray, wr: np.ndarray, i_l: int, i_r: int, g: floa
     return hlle.flux(a[0], a[1], a[2], a[3], a[4], b[0], b[1], b[2], b[3], b[4], g)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def row_fluxes(
     w: np.ndarray,
     ng: int,
@@ -123,7 +125,7 @@ def row_fluxes(
     return fallbacks
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _index(axis: int, i: int, ja: int, jb: int) -> tuple[int, int, int]:
     if axis == 0:
         return i, ja, jb
@@ -132,12 +134,12 @@ def _index(axis: int, i: int, ja: int, jb: int) -> tuple[int, int, int]:
     return ja, jb, i
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _interior(n: int, ng: int) -> tuple[int, int]:
     return (ng, n - ng) if n > 1 else (0, 1)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, error_model="numpy", parallel=True)
 def sweep(
     U: np.ndarray,
     axis: int,
@@ -230,7 +232,7 @@ def sweep(
     return counts.sum(axis=0)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, error_model="numpy", parallel=True)
 def apply_update(
     U0: np.ndarray,
     dU: np.ndarray,
@@ -274,7 +276,7 @@ def apply_update(
     return counts.sum(axis=0)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, error_model="numpy", parallel=True)
 def signal_rate(U: np.ndarray, ng: int, gamma: float, inv_dx: np.ndarray, unsplit: bool) -> float:
     """max over interior cells of sum_d (|v_d| + c) / dx_d (``unsplit``) or max_d of it.
 

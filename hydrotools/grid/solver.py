@@ -308,6 +308,8 @@ def _evolve(U, mesh, scheme, t, t_target, counters, step_number, max_steps, on_s
         if last:
             dt = t_target - t
         counters.add(step(U, mesh, scheme, dt, step_number))
+        if not np.isfinite(U[mesh.interior]).all():
+            raise ConvergenceError(f"the state became non-finite in the step from t = {t!r}")
         step_number += 1
         t = t_target if last else t + dt
         if step_number > max_steps:

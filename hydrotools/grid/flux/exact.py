@@ -18,7 +18,7 @@ from hydrotools.exact.riemann import star_region
 from hydrotools.grid.eos import physical_flux
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def sample_at_zero(
     rho_l: float,
     u_l: float,
@@ -73,7 +73,7 @@ def sample_at_zero(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def flux(
     rho_l: float,
     u_l: float,

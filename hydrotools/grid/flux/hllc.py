@@ -19,7 +19,7 @@ from hydrotools.grid.eos import physical_flux
 from hydrotools.grid.flux.speeds import einfeldt
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _star_flux(
     rho: float, u: float, v: float, w: float, p: float, s: float, s_star: float, gamma: float
 ) -> tuple[float, float, float, float, float]:
@@ -37,7 +37,7 @@ def _star_flux(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def flux(
     rho_l: float,
     u_l: float,

@@ -13,7 +13,7 @@ from hydrotools.grid.eos import conserved, physical_flux
 from hydrotools.grid.flux.speeds import einfeldt
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def flux(
     rho_l: float,
     u_l: float,

@@ -7,7 +7,7 @@ import math
 import numba
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def einfeldt(
     rho_l: float,
     u_l: float,

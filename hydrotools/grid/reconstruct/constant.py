@@ -13,7 +13,7 @@ import numpy as np
 STENCIL = 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def reconstruct(w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray) -> None:
     """Face values of cells ``lo..hi-1`` of a row of primitives ``w`` (nvar, n).
 

@@ -14,7 +14,7 @@ import numpy as np
 STENCIL = 1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def slope(q_m: float, q_0: float, q_p: float) -> float:
     """minmod(Q_l - Q_{l-1}, Q_{l+1} - Q_l)."""
     d_l = q_0 - q_m
@@ -24,7 +24,7 @@ def slope(q_m: float, q_0: float, q_p: float) -> float:
     return math.copysign(min(abs(d_l), abs(d_r)), d_l)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def reconstruct(w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray) -> None:
     """Face values of cells ``lo..hi-1`` of a row of primitives ``w`` (nvar, n).
 

@@ -18,7 +18,7 @@ import numpy as np
 STENCIL = 1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def slope(q_m: float, q_0: float, q_p: float) -> float:
     """The seed's limited slope d_m Q_l from Q_{l-1}, Q_l, Q_{l+1}."""
     d_l = q_0 - q_m
@@ -29,7 +29,7 @@ def slope(q_m: float, q_0: float, q_p: float) -> float:
     return math.copysign(min(abs(d_c), 2.0 * abs(d_l), 2.0 * abs(d_r)), d_c)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def reconstruct(w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray) -> None:
     """Face values of cells ``lo..hi-1`` of a row of primitives ``w`` (nvar, n).
 

@@ -22,13 +22,13 @@ from hydrotools.grid.reconstruct.plm_mc import slope
 STENCIL = 2
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def face(q_m: float, q_0: float, q_p: float, q_pp: float) -> float:
     """a_{j+1/2} from a_{j-1}, a_j, a_{j+1}, a_{j+2} (CW84 eq. 1.6 on a uniform mesh)."""
     return 0.5 * (q_0 + q_p) - (slope(q_0, q_p, q_pp) - slope(q_m, q_0, q_p)) / 6.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def reconstruct(w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray) -> None:
     """Face values of cells ``lo..hi-1`` of a row of primitives ``w`` (nvar, n).
 

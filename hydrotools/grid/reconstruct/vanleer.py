@@ -12,7 +12,7 @@ import numpy as np
 STENCIL = 1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def slope(q_m: float, q_0: float, q_p: float) -> float:
     """The harmonic mean 2 a b / (a + b) of the one-sided differences (0 at extrema)."""
     a = q_0 - q_m
@@ -22,7 +22,7 @@ def slope(q_m: float, q_0: float, q_p: float) -> float:
     return 2.0 * a * b / (a + b)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def reconstruct(w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray) -> None:
     """Face values of cells ``lo..hi-1`` of a row of primitives ``w`` (nvar, n).
 
