@@ -32,6 +32,7 @@ k |u_1 - u_2| sqrt(rho_1 rho_2) / (rho_1 + rho_2) (Chandrasekhar 1961, §101), w
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -91,6 +92,7 @@ def incompressible_growth_rate(
     return k * abs(u1 - u2) * math.sqrt(rho1 * rho2) / (rho1 + rho2)
 
 
+@functools.lru_cache(maxsize=16)
 def linear_growth_rate(
     rho1: float = 1.0,
     rho2: float = 2.0,
@@ -106,7 +108,8 @@ def linear_growth_rate(
 
     ``n`` Fourier collocation points in y over [0, 1) (the profiles have a discontinuous second
     derivative at the interfaces, so the error falls algebraically: n = 256 agrees with n = 512
-    to better than 1e-3 relative for the default set-up).
+    to better than 1e-3 relative for the default set-up). Results are cached: a dense
+    eigenvalue problem of size 4n costs about a second at n = 256.
     """
     y = np.arange(n) / n
     rho, u = profiles(y, rho1, rho2, u1, u2, L)

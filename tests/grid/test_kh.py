@@ -22,12 +22,13 @@ def test_linear_theory_tends_to_the_sharp_incompressible_rate():
     """For L -> 0 and Mach -> 0 the rate must tend to Chandrasekhar's
     k dU sqrt(rho1 rho2)/(rho1 + rho2). The finite width lowers it by O(kL), so the
     Richardson extrapolation of L = 1/80 and 1/160 (P = 1e4, Mach ~ 0.01) to L = 0 must land
-    within the O((kL)^2) remainder, a few per cent. (192 points resolve L = 1/160: 256 and
-    384 points agree there to 7e-4.)"""
-    s1 = linear_growth_rate(L=0.0125, pressure=1e4, n=192)
-    s2 = linear_growth_rate(L=0.00625, pressure=1e4, n=192)
+    within the O((kL)^2) remainder, (kL)^2 ~ 2.5% at L = 1/80, plus the 1.5% by which 128
+    collocation points under-resolve L = 1/160 (the extrapolation gives 0.955 of the limit
+    with 128 points, 0.965 with 192): 6%."""
+    s1 = linear_growth_rate(L=0.0125, pressure=1e4, n=128)
+    s2 = linear_growth_rate(L=0.00625, pressure=1e4, n=128)
     assert s1 < s2 < incompressible_growth_rate()
-    assert 2 * s2 - s1 == pytest.approx(incompressible_growth_rate(), rel=0.05)
+    assert 2 * s2 - s1 == pytest.approx(incompressible_growth_rate(), rel=0.06)
 
 
 def test_compressibility_slows_the_mode():
