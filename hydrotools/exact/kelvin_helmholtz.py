@@ -25,8 +25,10 @@ perturbations exp(i k x + sigma t) with background rho(y), u(y) and uniform P,
     sigma p'   = -i k u p' - gamma P (i k u' + v'_y),
 
 discretised in y with Fourier spectral derivatives and solved as a matrix eigenvalue problem;
-the most unstable eigenvalue is the rate. For a sharp interface and incompressible flow it is
-k |u_1 - u_2| sqrt(rho_1 rho_2) / (rho_1 + rho_2) (Chandrasekhar 1961, §101), which
+the most unstable eigenvalue is the rate. Without gravity rho' does not act back on u', v', p'
+(its own eigenvalues, -i k u, are neutral), so the problem is solved for (u', v', p') alone.
+For a sharp interface and incompressible flow the rate is
+k |u_1 - u_2| sqrt(rho_1 rho_2) / (rho_1 + rho_2) (Chandrasekhar 1961, ch. XI), which
 :func:`incompressible_growth_rate` returns for comparison.
 """
 
@@ -109,7 +111,7 @@ def linear_growth_rate(
     ``n`` Fourier collocation points in y over [0, 1) (the profiles have a discontinuous second
     derivative at the interfaces, so the error falls algebraically: n = 256 agrees with n = 512
     to better than 1e-3 relative for the default set-up). Results are cached: a dense
-    eigenvalue problem of size 4n costs about a second at n = 256.
+    eigenvalue problem of size 3n costs about half a second at n = 256.
     """
     y = np.arange(n) / n
     rho, u = profiles(y, rho1, rho2, u1, u2, L)
@@ -120,17 +122,14 @@ def linear_growth_rate(
     with np.errstate(divide="ignore"):
         D = np.where(diff == 0, 0.0, 0.5 * (-1.0) ** diff / np.tan(np.pi * diff * h))
     D *= 2 * np.pi  # d/dy on a period of 1
-    rho_y = D @ rho
     u_y = D @ u
-    I = np.eye(n)
     Z = np.zeros((n, n))
     iku = np.diag(1j * k * u)
-    A = np.block(
+    A = np.block(  # acting on (u', v', p')
         [
-            [-iku, -1j * k * np.diag(rho), -(np.diag(rho_y) + np.diag(rho) @ D), Z],
-            [Z, -iku, -np.diag(u_y), -1j * k * np.diag(1.0 / rho)],
-            [Z, Z, -iku, -np.diag(1.0 / rho) @ D],
-            [Z, -1j * k * gamma * pressure * I, -gamma * pressure * D, -iku],
+            [-iku, -np.diag(u_y), -1j * k * np.diag(1.0 / rho)],
+            [Z, -iku, -np.diag(1.0 / rho) @ D],
+            [-1j * k * gamma * pressure * np.eye(n), -gamma * pressure * D, -iku],
         ]
     )
     sigma = scipy.linalg.eigvals(A)
