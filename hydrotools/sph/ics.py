@@ -108,6 +108,14 @@ def _particles(
     return _gas(pos, m, rho, P, params, vel)
 
 
+def uniform_box(n: int, params: SPHParams, rho: float, u: float) -> Particles:
+    """A uniform gas at rest on an n^3 lattice filling the periodic box of ``params``, at
+    density ``rho`` and specific energy ``u`` (internal units): the test box of the subgrid
+    physics, where the hydrodynamic forces vanish by symmetry."""
+    pos = _lattice_box(n, params)
+    return _particles(pos, rho, np.full(len(pos), (params.gamma - 1.0) * rho * u), params)
+
+
 def sedov(
     n: int,
     params: SPHParams,
@@ -180,7 +188,7 @@ def make_glass(
     velocities are damped by exp(-dt / t_damp) with t_damp = 0.1 sound-crossing times of a
     smoothing length. ``n_side^dim`` particles in the box of ``params``.
     """
-    from hydrotools.sph.integrate import compute_forces, courant_step
+    from hydrotools.sph.integrate import compute_forces, courant_step, sort_by_cell
 
     rng = np.random.default_rng(seed)
     d = params.dim
@@ -194,6 +202,7 @@ def make_glass(
         t_damp = 0.1 * float(np.median(p.H / p.c))
         p.vel = (p.vel + p.acc * dt) * np.exp(-dt / t_damp)
         p.pos[:, :d] = (p.pos[:, :d] + p.vel[:, :d] * dt) % np.asarray(params.box[:d])
+        sort_by_cell(p, params)
         compute_forces(p, params)
         if progress is not None:
             progress(k + 1)
