@@ -104,7 +104,9 @@ class SPHRunConfig:
     """One SPH run: a test problem, the scheme, outputs."""
 
     problem: str = param(
-        "sod", doc="sod | sedov | gresho | box", check=one_of("sod", "sedov", "gresho", "box")
+        "sod",
+        doc="sod | sedov | gresho | box | kh",
+        check=one_of("sod", "sedov", "gresho", "box", "kh"),
     )
     dim: int = param(1, doc="dimensions (sod: 1 or 3; sedov: 3; gresho: 2)")
     resolution: int = param(
@@ -120,7 +122,9 @@ class SPHRunConfig:
     dt_min: float = param(
         1e-10, doc="time-step floor: a step below it stops the run", check=positive
     )
-    ic_file: str = param("", doc="positions from a glass (hydrotools sph ic glass); sedov, gresho")
+    ic_file: str = param(
+        "", doc="positions from a glass (hydrotools sph ic glass); sedov, gresho, kh"
+    )
     glass_steps: int = param(
         0,
         doc="sod in 3-D: relax glass cubes this many steps (0: lattices)",
@@ -146,7 +150,9 @@ class SPHRunConfig:
             raise ConfigError("gamma", "cooling and star formation assume gamma = 5/3")
         if self.physics.star_formation != "none" and self.problem != "box":
             raise ConfigError("physics.star_formation", "star formation runs in problem: box")
-        allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,), "box": (3,)}[self.problem]
+        allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,), "box": (3,), "kh": (2,)}[
+            self.problem
+        ]
         if self.dim not in allowed:
             raise ConfigError(
                 "dim", f"{self.problem} runs in {' or '.join(map(str, allowed))}-D, got {self.dim}"

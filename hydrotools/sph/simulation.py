@@ -47,6 +47,7 @@ def scheme_params(cfg: SPHRunConfig) -> SPHParams:
         "sedov": (1.0, 1.0, 1.0),
         "gresho": (1.0, 1.0, 1.0),
         "box": (cfg.box_size,) * 3,
+        "kh": (1.0, 1.0, 1.0),
     }[cfg.problem]
     s = cfg.scheme
     return SPHParams(
@@ -93,6 +94,8 @@ def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
         pos *= scale
     if cfg.problem == "sedov":
         return ics.sedov(cfg.resolution, prm, pos=pos)
+    if cfg.problem == "kh":
+        return ics.kelvin_helmholtz(cfg.resolution, prm, pos=pos)
     return ics.gresho(cfg.resolution, prm, pos=pos)
 
 
