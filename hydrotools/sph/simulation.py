@@ -383,6 +383,8 @@ def run(
             p.thermal = g1 * u0 / p.rho**g1 if prm.formulation == F.ENTROPY else np.full(p.n, u0)
             compute_forces(p, prm)
     if not rows:
+        if sub is not None:  # a step of zero length: the rates and phases of the start
+            _, next_id = sub.apply(p, stars, prm, 0.0, next_id)
         rows.append(_diag_row(p, prm, 0.0, stars, sub, totals))
     steps = 0
     while next_snap < len(times):
