@@ -219,7 +219,7 @@ def force_loop(
                 az -= fac * sep[k, 2]
                 visc_heat += vh
                 pdv += pd
-                vmax = max(vmax, vs)
+                vmax = max(vmax, vs if mass[j] > 0.0 else 0.0)  # decoupled winds: mass 0
             # source 1: the coarse grid of the large-H particles (pairs beyond R inside H_j)
             for cc in neighbour_cells(pos[i], H_big, lo, big_cell_len, big_ncell, periodic):
                 for s in range(big_start[cc], big_start[cc + 1]):
@@ -255,7 +255,7 @@ def force_loop(
                     az -= fac * dz
                     visc_heat += vh
                     pdv += pd
-                    vmax = max(vmax, vs)
+                    vmax = max(vmax, vs if mass[j] > 0.0 else 0.0)  # decoupled winds: mass 0
             acc[i, 0] = ax
             acc[i, 1] = ay
             acc[i, 2] = az

@@ -317,8 +317,11 @@ def compute_forces(
 
 
 def courant_step(p: Particles, params: SPHParams) -> float:
-    """Global Courant step C min_i H_i / v_sig,i."""
-    return float(params.courant * np.min(p.H / p.v_sig))
+    """Global Courant step C min_i H_i / v_sig,i over the hydrodynamically coupled particles
+    (decoupled winds move ballistically and limit no one's step, as in GADGET)."""
+    dec = p.decoupled()
+    ratio = p.H / p.v_sig if dec is None else (p.H / p.v_sig)[~dec]
+    return float(params.courant * np.min(ratio)) if ratio.size else np.inf
 
 
 def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
