@@ -74,15 +74,24 @@ def compare(snap: dict[str, Any], problem: str) -> dict[str, Any]:
             "v": float(np.mean(np.abs(vr[inside] - ve[inside]))),
             "P": float(np.mean(np.abs(P[inside] - pe[inside]))),
         }
+        # density peak: mean density in radial bins of half a mean spacing, the peak placed
+        # at the vertex of the parabola through the largest bin and its two neighbours (the
+        # bin centre alone would quantise the radius to +-1/4 spacing, 1.1% of R at 64^3)
         n_side = round(len(r) ** (1 / 3))
-        edges = np.linspace(0, 1.5 * R, max(int(1.5 * R * n_side), 8) + 1)
+        width = 0.5 / n_side
+        edges = np.arange(0.0, 1.5 * R + width, width)
         idx = np.digitize(r, edges) - 1
         ok = (idx >= 0) & (idx < len(edges) - 1)
         sums = np.bincount(idx[ok], weights=rho[ok], minlength=len(edges) - 1)
         counts = np.bincount(idx[ok], minlength=len(edges) - 1)
         mean = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
         k = int(np.argmax(mean))
-        out["peak_radius"] = float(0.5 * (edges[k] + edges[k + 1]))
+        r_peak = 0.5 * (edges[k] + edges[k + 1])
+        if 0 < k < len(mean) - 1:
+            curv = mean[k - 1] - 2.0 * mean[k] + mean[k + 1]
+            if curv < 0:
+                r_peak += 0.5 * (mean[k - 1] - mean[k + 1]) / curv * width
+        out["peak_radius"] = float(r_peak)
         out["peak_density"] = float(mean[k])
         out["shock_radius_exact"] = R
         out["ahead_of_shock"] = int(np.count_nonzero((r > 1.05 * R) & (rho > 1.5)))
