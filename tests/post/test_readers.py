@@ -1,0 +1,222 @@
+"""Snapshot readers on SWIFT's and GADGET-4's own files, on multi-file snapshots, on bad input."""
+
+import shutil
+
+import dask.array as da
+import h5py
+import numpy as np
+import pytest
+
+from hydrotools.constants import M_SUN, YEAR
+from hydrotools.errors import InputError
+from hydrotools.io.snapshots import open_snapshot
+
+KPC_CM = 3.085678e21  # the GADGET-4 file's UnitLength_in_cm (its README)
+
+
+def test_swift_snapshot(swift_path):
+    snap = open_snapshot(swift_path)
+    assert snap.code == "SWIFT" and snap.counts == {0: 4096} and snap.time == 0.05
+    gas = snap.particles(0)
+    for var in gas.data_vars.values():
+        assert var.attrs["units"] and var.attrs["long_name"]
+        assert isinstance(var.data, da.Array)  # nothing read yet
+    assert gas["Density"].attrs["units"] == "g cm^-3"
+    assert gas["InternalEnergy"].attrs["units"] == "cm^2 s^-2"
+    # README: 16^3 particles of rho = 1 in a unit box, so m = 1/4096 g exactly
+    np.testing.assert_array_equal(gas["Masses"].values, 1 / 4096)
+    with h5py.File(swift_path) as f:
+        h = f["PartType0/SmoothingLengths"][:].astype(float)
+        gamma = float(f["HydroScheme"].attrs["Kernel gamma"][0])
+    # SWIFT stores h; our convention is the support radius H = gamma h
+    np.testing.assert_allclose(gas["SmoothingLength"].values, gamma * h, rtol=1e-7)
+    # and then the kernel sphere of radius H holds SWIFT's target N_ngb = 48 lattice
+    # particles of spacing 1/16 in the undisturbed outer gas: 4/3 pi (16 H)^3 ~ 48
+    H_outer = np.median(gas["SmoothingLength"].values)
+    assert 4 / 3 * np.pi * (16 * H_outer) ** 3 == pytest.approx(48, rel=0.05)
+
+
+def test_gadget4_snapshot(gadget4_path):
+    snap = open_snapshot(gadget4_path)
+    assert snap.code == "GADGET-4" and snap.counts == {0: 1262, 4: 2834}
+    np.testing.assert_allclose(snap.box, KPC_CM)
+    gas = snap.particles(0)
+    with h5py.File(gadget4_path) as f:
+        rho = f["PartType0/Density"][:].astype(float)
+        sfr = f["PartType0/StarFormationRate"][:].astype(float)
+        ids = f["PartType4/ParticleIDs"][:]
+    # README units: rho unit = 1.989e43 g / (3.085678e21 cm)^3
+    np.testing.assert_allclose(gas["Density"].values, rho * 1.989e43 / KPC_CM**3, rtol=1e-12)
+    np.testing.assert_allclose(gas["StarFormationRate"].values, sfr * M_SUN / YEAR, rtol=1e-3)
+    assert gas["StarFormationRate"].attrs["units"] == "g s^-1"
+    assert "CoolingHeatingEnergy" in gas.attrs["fields_without_units"]
+    stars = snap.particles(4)
+    np.testing.assert_array_equal(stars["ParticleIDs"].values, ids)
+    assert stars["StellarFormationTime"].attrs["units"] == "s"
+
+
+def _split(src, dst_base, n_files, drop_star_masses):
+    """Write ``src`` as a GADGET multi-file snapshot ``dst_base.K.hdf5`` (uneven pieces)."""
+    with h5py.File(src) as f:
+        total = f["Header"].attrs["NumPart_Total"].astype(np.int64)
+        for k in range(n_files):
+            with h5py.File(f"{dst_base}.{k}.hdf5", "w") as g:
+                for name in ("Header", "Parameters", "Config"):
+                    f.copy(name, g)
+                this = np.zeros(6, dtype=np.uint64)
+                for t in range(6):
+                    if total[t] == 0:
+                        continue
+                    e = np.linspace(0, total[t], n_files + 1).astype(int)
+                    lo, hi = e[k], e[k + 1]
+                    this[t] = hi - lo
+                    grp = g.create_group(f"PartType{t}")
+                    for name, ds in f[f"PartType{t}"].items():
+                        if drop_star_masses and t == 4 and name == "Masses":
+                            continue
+                        out = grp.create_dataset(name, data=ds[lo:hi])
+                        out.attrs.update(ds.attrs)
+                g["Header"].attrs["NumPart_ThisFile"] = this
+                g["Header"].attrs["NumFilesPerSnapshot"] = np.int32(n_files)
+                if drop_star_masses:
+                    table = np.zeros(6)
+                    table[4] = float(f["PartType4/Masses"][0])
+                    g["Header"].attrs["MassTable"] = table
+
+
+def test_multi_file_snapshot_matches_single_file(gadget4_path, tmp_path):
+    # the stars all have one mass (SH03 spawns equal pieces), so a MassTable can hold it
+    with h5py.File(gadget4_path) as f:
+        star_mass = f["PartType4/Masses"][:]
+    assert np.all(star_mass == star_mass[0])
+    _split(gadget4_path, tmp_path / "snap_007", 3, drop_star_masses=True)
+    whole = open_snapshot(gadget4_path)
+    for name in ("snap_007.0.hdf5", "snap_007.2.hdf5", "snap_007"):
+        parts = open_snapshot(tmp_path / name)
+        assert len(parts.files) == 3 and parts.counts == whole.counts
+    for t in (0, 4):
+        a = whole.particles(t, chunk_size=500)
+        b = parts.particles(t, chunk_size=500)
+        assert set(a.data_vars) == set(b.data_vars)
+        for name in a.data_vars:
+            np.testing.assert_array_equal(b[name].values, a[name].values, err_msg=name)
+    assert len(b["Masses"].data.chunks[0]) > 3  # chunked across and within the files
+
+
+def test_missing_file_of_a_multi_file_snapshot(gadget4_path, tmp_path):
+    _split(gadget4_path, tmp_path / "s", 3, drop_star_masses=False)
+    (tmp_path / "s.1.hdf5").unlink()
+    with pytest.raises(InputError, match=r"NumFilesPerSnapshot = 3 but s\.1\.hdf5 does not exist"):
+        open_snapshot(tmp_path / "s.0.hdf5")
+
+
+def test_inconsistent_particle_counts(gadget4_path, tmp_path):
+    _split(gadget4_path, tmp_path / "s", 2, drop_star_masses=False)
+    with h5py.File(tmp_path / "s.1.hdf5", "a") as g:
+        g["Header"].attrs["NumPart_ThisFile"] = np.array([600, 0, 0, 0, 1417, 0], np.uint64)
+    with pytest.raises(InputError, match=r"s\.0\.hdf5: inconsistent particle counts for PartType0"):
+        open_snapshot(tmp_path / "s.0.hdf5")
+
+
+def test_dataset_length_disagrees_with_header(gadget4_path, tmp_path):
+    bad = tmp_path / "bad.hdf5"
+    shutil.copy(gadget4_path, bad)
+    with h5py.File(bad, "a") as f:
+        rho = f["PartType0/Density"][:-5]
+        del f["PartType0/Density"]
+        f["PartType0"].create_dataset("Density", data=rho)
+    with pytest.raises(
+        InputError, match=r"bad\.hdf5: PartType0/Density holds 1257 rows but the header counts 1262"
+    ):
+        open_snapshot(bad).particles(0, ["Density"])
+
+
+def test_not_a_snapshot(tmp_path):
+    text = tmp_path / "notes.hdf5"
+    text.write_text("not HDF5")
+    with pytest.raises(InputError, match=r"notes\.hdf5 is not an HDF5 snapshot"):
+        open_snapshot(text)
+    other = tmp_path / "other.h5"
+    with h5py.File(other, "w") as f:
+        f.create_dataset("x", data=[1.0])
+    with pytest.raises(
+        InputError, match=r"other\.h5 is not a GADGET/SWIFT snapshot: it has no Header"
+    ):
+        open_snapshot(other)
+    with pytest.raises(InputError, match="does not exist"):
+        open_snapshot(tmp_path / "nothing.hdf5")
+
+
+def test_missing_field_and_type(gadget4_path):
+    snap = open_snapshot(gadget4_path)
+    with pytest.raises(
+        InputError, match=r"gadget4_sf_box_1Gyr\.hdf5: PartType4 has no field 'Density'"
+    ):
+        snap.particles(4, ["Density"])
+    with pytest.raises(InputError, match=r"gadget4_sf_box_1Gyr\.hdf5: no PartType1"):
+        snap.particles(1)
+    # a field without unit attributes that GADGET does not define: named when asked for
+    with pytest.raises(InputError, match=r"PartType0/CoolingHeatingEnergy: units unknown"):
+        snap.particles(0, ["CoolingHeatingEnergy"])
+
+
+def test_unknown_units(gadget4_path, tmp_path):
+    bad = tmp_path / "nounits.hdf5"
+    shutil.copy(gadget4_path, bad)
+    with h5py.File(bad, "a") as f:
+        for key in ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s"):
+            del f["Parameters"].attrs[key]
+    with pytest.raises(InputError, match=r"nounits\.hdf5: unknown units: no UnitLength_in_cm"):
+        open_snapshot(bad)
+    bad2 = tmp_path / "badattr.hdf5"
+    shutil.copy(gadget4_path, bad2)
+    with h5py.File(bad2, "a") as f:
+        del f["PartType0/Density"].attrs["mass_scaling"]
+    with pytest.raises(
+        InputError, match=r"PartType0/Density: unit attribute 'mass_scaling' is missing"
+    ):
+        open_snapshot(bad2).particles(0)
+
+
+def test_swift_without_kernel_gamma(swift_path, tmp_path):
+    bad = tmp_path / "swift.hdf5"
+    shutil.copy(swift_path, bad)
+    with h5py.File(bad, "a") as f:
+        del f["HydroScheme"].attrs["Kernel gamma"]
+    with pytest.raises(
+        InputError, match=r"swift\.hdf5: SWIFT snapshot without HydroScheme/'Kernel gamma'"
+    ):
+        open_snapshot(bad)
+
+
+def test_our_own_snapshot(tmp_path):
+    from hydrotools.io.snapshots import write_snapshot
+
+    n = 10
+    rng = np.random.default_rng(2)
+    gas = {
+        "Coordinates": rng.random((n, 3)),
+        "Velocities": np.zeros((n, 3)),
+        "Masses": np.full(n, 0.1),
+        "ParticleIDs": np.arange(n, dtype=np.uint64),
+        "Density": np.ones(n),
+        "SmoothingLength": np.full(n, 0.5),
+        "InternalEnergy": np.ones(n),
+    }
+    units = {"UnitLength_in_cm": 2.0, "UnitMass_in_g": 3.0, "UnitVelocity_in_cm_per_s": 5.0}
+    path = write_snapshot(
+        tmp_path / "s.hdf5",
+        time=1.0,
+        box=np.ones(3),
+        periodic=True,
+        dim=3,
+        units=units,
+        gas=gas,
+        parameters={"kernel": "wendland_c2"},
+    )
+    snap = open_snapshot(path)
+    assert snap.code == "hydrotools" and snap.kernel == "wendland_c2"
+    ds = snap.particles(0)
+    np.testing.assert_allclose(ds["Density"].values, 3.0 / 2.0**3)
+    np.testing.assert_allclose(ds["InternalEnergy"].values, 25.0)
+    np.testing.assert_allclose(ds["SmoothingLength"].values, 1.0)
