@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 SHARED = Path(__file__).parents[3] / "shared" / "data"
@@ -21,3 +22,14 @@ def gadget4_path() -> Path:
     if not path.exists():
         pytest.skip("shared GADGET-4 snapshot not available")
     return path
+
+
+@pytest.fixture(scope="session")
+def glass():
+    """A 16^3 glass in the unit periodic box (rho = 1, 48 neighbours) as an SPHField."""
+    from hydrotools.post.estimates import SPHField
+    from hydrotools.sph.ics import make_glass
+    from hydrotools.sph.integrate import SPHParams
+
+    p = make_glass(16, SPHParams(dim=3, n_ngb=48.0), steps=150, seed=3)
+    return SPHField(p.pos, p.H, p.mass, p.rho, np.ones(3))

@@ -1,0 +1,1 @@
+"""Post-processing of snapshots from any code: SPH estimates, maps, profiles, physics."""

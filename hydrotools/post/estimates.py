@@ -1,0 +1,297 @@
+"""SPH estimates of any field at the particles or at arbitrary points (the seed's
+"Discretization", "Derivatives" and "Second order derivatives").
+
+With W_ab = W(|r_a - r_b|, H) (support radius H, :mod:`hydrotools.sph.kernels`) and
+nabla_a W_ab = dW/dr (r_a - r_b) / r_ab, the sums are
+
+* interpolant (seed, Discretization): f(r_a) = sum_b m_b / rho_b f_b W_ab;
+* density sum (same, f = rho): rho(r_a) = sum_b m_b W_ab;
+* plain gradient (seed, Derivatives, first formula): grad f_a = sum_b m_b / rho_b f_b nabla_a W_ab
+  -- not zero for a constant f: it is f times the SPH estimate of grad 1, which vanishes only
+  where the particles sample the kernel symmetrically (see ``docs/ARCHITECTURE.md``, post);
+* difference forms (seed, Derivatives, Phi = 1 and Phi = rho):
+  grad_1 A_a = sum_b m_b / rho_b (A_b - A_a) nabla_a W_ab,
+  grad_rho A_a = 1 / rho_a sum_b m_b (A_b - A_a) nabla_a W_ab -- zero for a constant A term by term;
+* divergence and curl: the trace and the antisymmetric part of the gradient of a vector field
+  in one of these forms (the Phi = rho trace is the seed's continuity-equation sum, -1/rho_a
+  d rho_a/dt);
+* Laplacian (seed, Second order derivatives, Brookshaw 1985):
+  lap f_a = 2 sum_b m_b / rho_b (f_a - f_b) (dW/dr)_ab / r_ab.
+
+At the particles the kernel is the target's own, W(r_ab, H_a) (a gather: the neighbours of the
+density loop). At arbitrary points each particle contributes with its own support,
+W(r - r_b, H_b) (a scatter, as in SPH maps); the difference forms and the Laplacian there use
+the interpolated f and rho at the point as A_a and rho_a.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from hydrotools.errors import InputError
+from hydrotools.sph.kernels import KERNELS, kernel_values
+from hydrotools.sph.neighbours import CellGrid, neighbour_cells, separation
+
+_JIT = {"cache": True, "nogil": True}
+
+
+@numba.njit(parallel=True, **_JIT)
+def sph_sums(
+    tx,
+    tH,
+    f_t,
+    rho_t,
+    scatter,
+    pos,
+    H,
+    m,
+    rho,
+    f,
+    kernel,
+    dim,
+    lo,
+    cell_len,
+    ncell,
+    length,
+    periodic,
+    order,
+    start,
+    interp,
+    dens,
+    grad_plain,
+    grad_one,
+    grad_rho,
+    lap,
+):
+    """Every SPH sum of the module docstring at the targets ``tx`` (M, 3), in parallel.
+
+    Parameters
+    ----------
+    tx : (M, 3) target positions; tH : (M,) their support radii (gather; unused if scatter).
+    f_t : (M, K) field values A_a at the targets; rho_t : (M,) densities rho_a there.
+    scatter : bool -- use each particle's H_b (searching within max H) instead of tH.
+    pos, H, m, rho : (N, 3), (N,), (N,), (N,) particles; f : (N, K) the field.
+    kernel, dim, lo ... start : kernel id, dimensions and a :class:`CellGrid` of ``pos``.
+
+    Outputs (written per target, race-free): interp (M, K), dens (M,), grad_plain,
+    grad_one, grad_rho (M, K, 3) and lap (M, K).
+    """
+    n_t = tx.shape[0]
+    K = f.shape[1]
+    H_search = H.max()
+    for a in numba.prange(n_t):
+        xa = tx[a]
+        radius = H_search if scatter else tH[a]
+        cells = neighbour_cells(xa, radius, lo, cell_len, ncell, periodic)
+        s_int = np.zeros(K)
+        s_plain = np.zeros((K, 3))
+        s_one = np.zeros((K, 3))
+        s_rho = np.zeros((K, 3))
+        s_lap = np.zeros(K)
+        s_dens = 0.0
+        for c in cells:
+            for s in range(start[c], start[c + 1]):
+                b = order[s]
+                dx, dy, dz, r2 = separation(xa, pos[b], length, periodic)
+                Hb = H[b] if scatter else tH[a]
+                if r2 >= Hb * Hb:
+                    continue
+                r = np.sqrt(r2)
+                W, dWdr, _ = kernel_values(kernel, dim, r, Hb)
+                vol = m[b] / rho[b]
+                s_dens += m[b] * W
+                if r > 0.0:
+                    gx, gy, gz = dWdr * dx / r, dWdr * dy / r, dWdr * dz / r
+                    lap_w = 2.0 * dWdr / r
+                else:
+                    gx = gy = gz = 0.0
+                    lap_w = 0.0
+                for k in range(K):
+                    fb = f[b, k]
+                    diff = fb - f_t[a, k]
+                    s_int[k] += vol * fb * W
+                    s_plain[k, 0] += vol * fb * gx
+                    s_plain[k, 1] += vol * fb * gy
+                    s_plain[k, 2] += vol * fb * gz
+                    s_one[k, 0] += vol * diff * gx
+                    s_one[k, 1] += vol * diff * gy
+                    s_one[k, 2] += vol * diff * gz
+                    s_rho[k, 0] += m[b] * diff * gx
+                    s_rho[k, 1] += m[b] * diff * gy
+                    s_rho[k, 2] += m[b] * diff * gz
+                    s_lap[k] -= vol * diff * lap_w
+        dens[a] = s_dens
+        for k in range(K):
+            interp[a, k] = s_int[k]
+            lap[a, k] = s_lap[k]
+            for d in range(3):
+                grad_plain[a, k, d] = s_plain[k, d]
+                grad_one[a, k, d] = s_one[k, d]
+                grad_rho[a, k, d] = s_rho[k, d] / rho_t[a]
+
+
+@dataclass(frozen=True)
+class SPHField:
+    """Particles that carry a field: what every estimate needs.
+
+    Parameters
+    ----------
+    pos : numpy.ndarray, shape (N, 3)
+        Positions (any length unit L; unused axes zero in 1-D and 2-D).
+    H : numpy.ndarray, shape (N,)
+        Kernel support radii [L].
+    mass : numpy.ndarray, shape (N,)
+        Masses [M].
+    rho : numpy.ndarray, shape (N,)
+        Densities [M L^-dim] (the snapshot's, or :func:`density_sum` of these particles).
+    box : numpy.ndarray, shape (3,)
+        Box size [L] (origin 0); for open boxes anything enclosing the particles.
+    periodic : bool
+    dim : int
+    kernel : str
+        ``"cubic"`` or ``"wendland_c2"``.
+    """
+
+    pos: np.ndarray
+    H: np.ndarray
+    mass: np.ndarray
+    rho: np.ndarray
+    box: np.ndarray
+    periodic: bool = True
+    dim: int = 3
+    kernel: str = "cubic"
+
+    def __post_init__(self) -> None:
+        n = len(self.pos)
+        for name in ("H", "mass", "rho"):
+            arr = getattr(self, name)
+            if arr.shape != (n,):
+                raise InputError(f"{name} has shape {arr.shape}, positions {n} particles")
+            if not np.all(np.isfinite(arr) & (arr > 0)):
+                raise InputError(f"{name} must be finite and > 0 for every particle")
+        if self.kernel not in KERNELS:
+            raise InputError(f"unknown kernel {self.kernel!r} (known: {', '.join(KERNELS)})")
+        if self.periodic and np.max(self.H) >= 0.5 * np.min(self.box[: self.dim]):
+            raise InputError("a kernel support radius reaches half the periodic box")
+        object.__setattr__(self, "pos", np.ascontiguousarray(self.pos, dtype=np.float64))
+        lo = np.zeros(3)
+        if not self.periodic:
+            lo = np.minimum(self.pos.min(axis=0), 0.0)
+        grid = CellGrid(
+            self.pos,
+            self.dim,
+            lo,
+            np.asarray(self.box, dtype=np.float64) - lo,
+            self.periodic,
+            float(np.percentile(self.H, 99)),
+        )
+        object.__setattr__(self, "_grid", grid)
+
+    def sums(
+        self,
+        f: np.ndarray,
+        points: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
+        """Every SPH sum of ``f`` at the particles (``points`` None) or at ``points``.
+
+        Parameters
+        ----------
+        f : numpy.ndarray, shape (N,) or (N, K)
+            The field at the particles (any unit U).
+        points : numpy.ndarray, shape (M, 3), optional
+            Targets (inside the box when periodic; wrapped into it).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            ``interpolant`` [U] (M, K), ``density`` [M L^-dim] (M,), ``gradient_plain``,
+            ``gradient_phi1``, ``gradient_phirho`` [U / L] (M, K, 3) and ``laplacian``
+            [U / L^2] (M, K); K = 1 when ``f`` was 1-D (the K axis is kept).
+        """
+        f = np.asarray(f, dtype=np.float64)
+        f2 = f.reshape(len(self.pos), -1)
+        if points is None:
+            return self._run(self.pos, self.H, f2, self.rho, False, f2)
+        pts = np.array(points, dtype=np.float64).reshape(-1, 3)
+        if self.periodic:
+            pts = pts % np.asarray(self.box, dtype=np.float64)
+        dummy_H = np.zeros(len(pts))
+        first = self._run(
+            pts, dummy_H, np.zeros((len(pts), f2.shape[1])), np.ones(len(pts)), True, f2
+        )
+        rho_pt = first["density"]
+        if np.any(rho_pt <= 0):
+            k = int(np.argmax(rho_pt <= 0))
+            raise InputError(f"point {pts[k].tolist()} lies outside every particle's kernel")
+        second = self._run(pts, dummy_H, first["interpolant"], rho_pt, True, f2)
+        second["interpolant"] = first["interpolant"]
+        second["gradient_plain"] = first["gradient_plain"]
+        return second
+
+    def _run(self, tx, tH, f_t, rho_t, scatter, f):
+        g = self._grid
+        m, k = len(tx), f.shape[1]
+        out = {
+            "interpolant": np.empty((m, k)),
+            "density": np.empty(m),
+            "gradient_plain": np.empty((m, k, 3)),
+            "gradient_phi1": np.empty((m, k, 3)),
+            "gradient_phirho": np.empty((m, k, 3)),
+            "laplacian": np.empty((m, k)),
+        }
+        sph_sums(
+            tx,
+            tH,
+            np.ascontiguousarray(f_t),
+            rho_t,
+            scatter,
+            self.pos,
+            self.H,
+            self.mass,
+            self.rho,
+            np.ascontiguousarray(f),
+            KERNELS[self.kernel],
+            self.dim,
+            g.lo,
+            g.cell_len,
+            g.ncell,
+            g.length,
+            g.periodic,
+            g.order,
+            g.cell_start,
+            *out.values(),
+        )
+        return out
+
+
+def divergence(gradient: np.ndarray) -> np.ndarray:
+    """Divergence (M,) from the gradient (M, 3, 3) of a vector field: the trace d_i v_i."""
+    return np.trace(gradient, axis1=1, axis2=2)
+
+
+def curl(gradient: np.ndarray) -> np.ndarray:
+    """Curl (M, 3) from the gradient (M, 3, 3) of a vector field (g[:, k, d] = d_d v_k)."""
+    g = gradient
+    return np.stack(
+        [g[:, 2, 1] - g[:, 1, 2], g[:, 0, 2] - g[:, 2, 0], g[:, 1, 0] - g[:, 0, 1]], axis=1
+    )
+
+
+def density_sum(
+    pos: np.ndarray,
+    H: np.ndarray,
+    mass: np.ndarray,
+    box: np.ndarray,
+    periodic: bool = True,
+    dim: int = 3,
+    kernel: str = "cubic",
+) -> np.ndarray:
+    """SPH density rho_a = sum_b m_b W(r_ab, H_a) [M L^-dim] (seed, Discretization), (N,).
+
+    Arguments as for :class:`SPHField` (without ``rho``).
+    """
+    field = SPHField(pos, H, mass, np.ones(len(mass)), np.asarray(box), periodic, dim, kernel)
+    return field.sums(np.zeros(len(mass)))["density"]
