@@ -201,3 +201,82 @@ def plot_sph_profiles(result: dict, path: Path) -> Path:
     fig.suptitle(f"{result['problem']} at t = {result['time']:g}: {l1}", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _length_unit(extent_cm: float) -> tuple[float, str]:
+    """A readable length unit for axes spanning ``extent_cm``."""
+    for scale, name in ((3.085678e24, "Mpc"), (3.085678e21, "kpc"), (3.085678e18, "pc")):
+        if extent_cm >= 0.5 * scale:
+            return scale, name
+    return 1.0, "cm"
+
+
+def plot_post_map(ds: xr.Dataset, name: str, path: Path) -> Path:
+    """One variable of a ``post map`` dataset as an image with a log colour bar."""
+    from matplotlib.colors import LogNorm
+
+    var = ds[name]
+    x, y = ds["x"].values, ds["y"].values
+    scale, unit = _length_unit(float(x[-1] - x[0]))
+    data = np.ma.masked_invalid(var.values.T)
+    positive = data.compressed()[data.compressed() > 0]
+    norm = LogNorm(positive.min(), positive.max()) if positive.size else None
+    fig, ax = plt.subplots(figsize=(6.2, 5.2))
+    dx = (x[1] - x[0]) if x.size > 1 else 1.0
+    extent = np.array([x[0] - dx / 2, x[-1] + dx / 2, y[0] - dx / 2, y[-1] + dx / 2]) / scale
+    im = ax.imshow(data, origin="lower", extent=extent, norm=norm, cmap="viridis")
+    cb = fig.colorbar(im, ax=ax)
+    cb.set_label(f"{var.attrs['long_name']} [{var.attrs['units']}]")
+    ax.set_xlabel(f"{ds['x'].attrs['long_name']} [{unit}]")
+    ax.set_ylabel(f"{ds['y'].attrs['long_name']} [{unit}]")
+    ax.set_title(
+        f"{ds.attrs.get('code', '')} {ds.attrs.get('mode', '')}, t = {ds.attrs.get('time', 0):.4g}",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_post_profile(ds: xr.Dataset, path: Path) -> Path:
+    """Every variable of a ``post profile`` dataset against radius (one panel each)."""
+    names = [n for n in ds.data_vars if n not in ("count",)]
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.8), squeeze=False)
+    r = ds["r"].values
+    scale, unit = _length_unit(float(ds["r_hi"].values[-1]))
+    for ax, name in zip(axes[0], names, strict=True):
+        v = ds[name].values
+        ax.plot(r / scale, v, "o-", ms=3)
+        if np.all(v[np.isfinite(v)] > 0):
+            ax.set_yscale("log")
+        ax.set_xlabel(f"r [{unit}]")
+        ax.set_ylabel(f"{ds[name].attrs['long_name']} [{ds[name].attrs['units']}]", fontsize=8)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"{ds.attrs.get('geometry', '')} profile, t = {ds.attrs.get('time', 0):.4g}")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_post_phase(ds: xr.Dataset, path: Path) -> Path:
+    """A ``post phase`` dataset: mass fraction per (log rho, log T) bin, log colour bar."""
+    from matplotlib.colors import LogNorm
+
+    f = ds["mass_fraction"].values.T
+    lr, lt = ds["log_rho"].values, ds["log_T"].values
+    dr = lr[1] - lr[0] if lr.size > 1 else 1.0
+    dt = lt[1] - lt[0] if lt.size > 1 else 1.0
+    fig, ax = plt.subplots(figsize=(6.2, 5.0))
+    pos = f[f > 0]
+    im = ax.imshow(
+        np.ma.masked_less_equal(f, 0),
+        origin="lower",
+        aspect="auto",
+        extent=[lr[0] - dr / 2, lr[-1] + dr / 2, lt[0] - dt / 2, lt[-1] + dt / 2],
+        norm=LogNorm(pos.min(), pos.max()) if pos.size else None,
+        cmap="magma",
+    )
+    fig.colorbar(im, ax=ax).set_label("gas mass fraction per bin")
+    ax.set_xlabel("log10 density [g cm^-3]")
+    ax.set_ylabel("log10 temperature [K]")
+    ax.set_title(f"{ds.attrs.get('code', '')} gas, t = {ds.attrs.get('time', 0):.4g}", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -12,6 +12,7 @@ import click
 from hydrotools._version import __version__
 from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.cli.cooling import cooling
+from hydrotools.cli.post import post
 from hydrotools.cli.sfr import sfr
 from hydrotools.cli.sph import sph
 
@@ -19,7 +20,7 @@ from hydrotools.cli.sph import sph
 @click.group(cls=HydrotoolsGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="hydrotools")
 def main() -> None:
-    """hydrotools: primordial cooling, SH03 star formation and small SPH boxes.
+    """hydrotools: primordial cooling, SH03 star formation, small SPH boxes, post-processing.
 
     Every command has --help. Commands that write results take -o/--output and refuse to
     overwrite a file without --force; those that read a config take --config FILE and
@@ -28,5 +29,6 @@ def main() -> None:
 
 
 main.add_command(cooling)
+main.add_command(post)
 main.add_command(sfr)
 main.add_command(sph)

@@ -1,0 +1,529 @@
+"""``hydrotools post ...``: look inside any snapshot (ours, GADGET-2/4, SWIFT) and analyse it.
+
+Lengths given on the command line (--width, --center, --r-max, ...) are in the snapshot's
+own length unit; every output is in cgs with units on each variable.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+
+from hydrotools.cli.common import command_line, config_options, load
+from hydrotools.config import describe
+from hydrotools.io import check_output, open_dataset, write_dataset
+from hydrotools.io.snapshots import PARTICLE_TYPES, Snapshot, open_snapshot
+
+#: Show a progress bar from this many particles on.
+LARGE = 200_000
+
+SNAP = click.argument("snapshot", type=click.Path(path_type=Path))
+TYPE = click.option(
+    "--type",
+    "ptype",
+    type=click.IntRange(0, 6),
+    default=0,
+    show_default=True,
+    help="Particle type (0 gas, 4 stars, ...).",
+)
+
+
+def _outputs(func: Callable[..., Any]) -> Callable[..., Any]:
+    func = click.option("--force", is_flag=True, help="Overwrite existing outputs.")(func)
+    func = click.option(
+        "--png",
+        type=click.Path(dir_okay=False, path_type=Path),
+        default=None,
+        help="Also draw a figure (PNG).",
+    )(func)
+    return click.option(
+        "-o",
+        "--output",
+        type=click.Path(dir_okay=False, path_type=Path),
+        required=True,
+        help="Output dataset (netCDF4); parent folders are created.",
+    )(func)
+
+
+@contextlib.contextmanager
+def _progress(n: int, label: str) -> Iterator[Callable[[int], None] | None]:
+    """A progress bar on stderr for large snapshots (the callback takes particles done)."""
+    if n < LARGE:
+        yield None
+        return
+    with click.progressbar(length=n, label=label, file=sys.stderr) as bar:
+        state = {"done": 0}
+
+        def update(done: int) -> None:
+            bar.update(done - state["done"])
+            state["done"] = done
+
+        yield update
+
+
+def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise click.BadParameter(f"expected three comma-separated numbers, got {text!r}") from None
+    if values.size != 3:
+        raise click.BadParameter(f"{name} needs three comma-separated numbers, got {text!r}")
+    return values * snap.units["UnitLength_in_cm"]
+
+
+def _parameters(snapshot: Path, **kw: Any) -> dict[str, Any]:
+    return {"snapshot": str(snapshot), **{k: v for k, v in kw.items() if v is not None}}
+
+
+@click.group()
+def post() -> None:
+    """Post-process snapshots of hydrotools, GADGET-2/4 and SWIFT (HDF5, one or many files).
+
+    SNAPSHOT is a file, any file BASE.K.hdf5 of a multi-file snapshot, or its BASE.
+    """
+
+
+@post.command("info")
+@SNAP
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def info_cmd(snapshot, as_json):
+    """What SNAPSHOT holds: code, particle counts, units, time/redshift, fields and units."""
+    snap = open_snapshot(snapshot)
+    summary = {
+        "files": [str(f) for f in snap.files],
+        "code": snap.code,
+        "time": snap.time,
+        "redshift": snap.redshift,
+        "box_cm": snap.box.tolist(),
+        "periodic": snap.periodic,
+        "dimension": snap.dim,
+        "units": snap.units,
+        "kernel": snap.kernel,
+        "smoothing_length_to_support_radius": snap.kernel_gamma,
+        "particles": {},
+    }
+    for t, n in snap.counts.items():
+        ds = snap.particles(t)
+        summary["particles"][f"PartType{t}"] = {
+            "name": PARTICLE_TYPES.get(t, "?"),
+            "count": n,
+            "fields": {k: v.attrs["units"] for k, v in ds.data_vars.items()},
+            "fields_without_units": ds.attrs["fields_without_units"],
+        }
+    if as_json:
+        click.echo(json.dumps(summary, indent=2))
+        return
+    click.echo(f"{snapshot}: {snap.code} snapshot in {len(snap.files)} file(s)")
+    click.echo(f"  time {snap.time:g}, redshift {snap.redshift:g}, periodic {snap.periodic}")
+    click.echo(f"  box {snap.box[0]:.6g} x {snap.box[1]:.6g} x {snap.box[2]:.6g} cm")
+    click.echo("  units: " + ", ".join(f"{k} = {v:g}" for k, v in snap.units.items()))
+    click.echo(f"  kernel {snap.kernel}; stored smoothing length x {snap.kernel_gamma:g} = H")
+    for key, p in summary["particles"].items():
+        click.echo(f"  {key} ({p['name']}): {p['count']} particles")
+        for name, unit in p["fields"].items():
+            click.echo(f"    {name} [{unit}]")
+        if p["fields_without_units"]:
+            click.echo(f"    (units unknown, left out: {p['fields_without_units']})")
+
+
+@post.command("map")
+@SNAP
+@TYPE
+@click.option(
+    "--axis",
+    type=click.Choice(["x", "y", "z"]),
+    default="z",
+    show_default=True,
+    help="Line of sight (projection) or slice normal.",
+)
+@click.option(
+    "--npix", type=click.IntRange(1, 8192), default=256, show_default=True, help="Pixels per side."
+)
+@click.option(
+    "--width",
+    type=float,
+    default=None,
+    help="Map side in the snapshot's length unit (default: the box).",
+)
+@click.option(
+    "--center",
+    default=None,
+    metavar="X,Y,Z",
+    help="Map centre in the snapshot's length unit (default: the box centre).",
+)
+@click.option(
+    "--field",
+    "fields",
+    multiple=True,
+    help="Also map this field as a mass-weighted mean (repeatable).",
+)
+@click.option(
+    "--slice",
+    "slice_at",
+    type=float,
+    default=None,
+    help="Slice at this coordinate along --axis (snapshot length unit) instead of projecting.",
+)
+@_outputs
+def map_cmd(snapshot, ptype, axis, npix, width, center, fields, slice_at, output, png, force):
+    """Project (column density, mass-weighted means) or slice SNAPSHOT onto a square grid."""
+    from hydrotools.plotting import plot_post_map
+    from hydrotools.post.maps import sph_map
+
+    check_output(output, force)
+    if png is not None:
+        check_output(png, force)
+    snap = open_snapshot(snapshot)
+    gas = snap.particles(ptype, ["Coordinates", "Masses", "SmoothingLength", *fields])
+    L = snap.units["UnitLength_in_cm"]
+    with _progress(gas.sizes["particle"], "map") as bar:
+        ds = sph_map(
+            gas,
+            axis="xyz".index(axis),
+            center=_vector(center, snap, "--center"),
+            width=None if width is None else width * L,
+            npix=npix,
+            fields=tuple(fields),
+            slice_at=None if slice_at is None else slice_at * L,
+            progress=bar,
+        )
+    params = _parameters(
+        snapshot,
+        type=ptype,
+        axis=axis,
+        npix=npix,
+        width=width,
+        center=center,
+        fields=list(fields),
+        slice=slice_at,
+    )
+    write_dataset(ds, output, parameters=params, command=command_line(), force=force)
+    main = "column_density" if slice_at is None else "density"
+    click.echo(
+        f"wrote {output}: {main} {npix}x{npix}, mean {float(ds[main].mean()):.4g} "
+        f"{ds[main].attrs['units']}"
+    )
+    for name in (main, *fields) if png is not None else ():
+        target = png if name == main else png.with_name(f"{png.stem}_{name}{png.suffix}")
+        plot_post_map(ds, name, target)
+        click.echo(f"wrote {target}")
+
+
+@post.command("profile")
+@SNAP
+@TYPE
+@click.option("--field", "fields", multiple=True, help="Profile this field (repeatable).")
+@click.option("--bins", type=click.IntRange(1, 100000), default=32, show_default=True)
+@click.option(
+    "--r-max",
+    type=float,
+    default=None,
+    help="Outer radius, snapshot length unit (default: half the box).",
+)
+@click.option("--log", "log_bins", is_flag=True, help="Logarithmic bins (from r_max / 1000).")
+@click.option(
+    "--center",
+    default=None,
+    metavar="X,Y,Z",
+    help="Centre, snapshot length unit (default: the box centre).",
+)
+@click.option(
+    "--cylinder",
+    type=click.Choice(["x", "y", "z"]),
+    default=None,
+    help="Cylindrical radius about this axis instead of spherical.",
+)
+@click.option(
+    "--height",
+    type=float,
+    default=None,
+    help="Cylinder height (snapshot length unit; default: all particles).",
+)
+@_outputs
+def profile_cmd(
+    snapshot, ptype, fields, bins, r_max, log_bins, center, cylinder, height, output, png, force
+):
+    """Mass-weighted radial or cylindrical profile of SNAPSHOT's particles."""
+    from hydrotools.plotting import plot_post_profile
+    from hydrotools.post.profiles import profile
+
+    check_output(output, force)
+    if png is not None:
+        check_output(png, force)
+    snap = open_snapshot(snapshot)
+    ds_in = snap.particles(ptype, ["Coordinates", "Masses", *fields])
+    L = snap.units["UnitLength_in_cm"]
+    with _progress(ds_in.sizes["particle"], "profile") as bar:
+        ds = profile(
+            ds_in,
+            fields=tuple(fields),
+            center=_vector(center, snap, "--center"),
+            bins=bins,
+            r_max=None if r_max is None else r_max * L,
+            log=log_bins,
+            cylinder_axis=None if cylinder is None else "xyz".index(cylinder),
+            height=None if height is None else height * L,
+            progress=bar,
+        )
+    params = _parameters(
+        snapshot,
+        type=ptype,
+        fields=list(fields),
+        bins=bins,
+        r_max=r_max,
+        log=log_bins,
+        center=center,
+        cylinder=cylinder,
+        height=height,
+    )
+    write_dataset(ds, output, parameters=params, command=command_line(), force=force)
+    click.echo(f"wrote {output}: {ds.attrs['geometry']} profile, {bins} bins")
+    if png is not None:
+        plot_post_profile(ds, png)
+        click.echo(f"wrote {png}")
+
+
+UVB = click.option(
+    "--uvb",
+    default="none",
+    show_default=True,
+    help="UV background: none, katz96, treecool (GADGET-4's table) or a TREECOOL path.",
+)
+REDSHIFT = click.option(
+    "--redshift",
+    type=float,
+    default=None,
+    help="Redshift of the UV background and Compton cooling (default: the snapshot's).",
+)
+X_OPT = click.option(
+    "--hydrogen-fraction",
+    "X",
+    type=float,
+    default=0.76,
+    show_default=True,
+    help="Hydrogen mass fraction X.",
+)
+
+
+def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
+    from hydrotools.cooling import CoolingModel, uvb_from_name
+
+    z = snap.redshift if redshift is None else redshift
+    return CoolingModel(X, uvb_from_name(uvb), z)
+
+
+@post.command("phase")
+@SNAP
+@click.option("--bins", type=click.IntRange(2, 4096), default=100, show_default=True)
+@UVB
+@REDSHIFT
+@X_OPT
+@_outputs
+def phase_cmd(snapshot, bins, uvb, redshift, X, output, png, force):
+    """Mass-weighted rho-T phase diagram of SNAPSHOT's gas (T from u, Katz96 equilibrium mu)."""
+    from hydrotools.plotting import plot_post_phase
+    from hydrotools.post.physics import cooling_per_particle
+    from hydrotools.post.profiles import phase_diagram
+
+    check_output(output, force)
+    if png is not None:
+        check_output(png, force)
+    snap = open_snapshot(snapshot)
+    gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
+    model = _cooling_model(snap, uvb, redshift, X)
+    with _progress(gas.sizes["particle"], "temperatures") as bar:
+        state = cooling_per_particle(gas, model, progress=bar)
+    ds = phase_diagram(gas["Density"].values, state["T"].values, gas["Masses"].values, bins=bins)
+    ds.attrs.update(
+        code=snap.code,
+        time=snap.time,
+        source=str(snapshot),
+        temperature="from u with the Katz96 equilibrium mean molecular weight",
+    )
+    params = _parameters(snapshot, bins=bins, uvb=uvb, redshift=model.redshift, hydrogen_fraction=X)
+    write_dataset(ds, output, parameters=params, command=command_line(), force=force)
+    click.echo(f"wrote {output}: {bins}x{bins} bins, {gas.sizes['particle']} gas particles")
+    if png is not None:
+        plot_post_phase(ds, png)
+        click.echo(f"wrote {png}")
+
+
+@post.command("cooling")
+@SNAP
+@UVB
+@REDSHIFT
+@X_OPT
+@click.option(
+    "--table",
+    "table_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Take Lambda_net from this `hydrotools cooling table` file.",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="Per-particle dataset (netCDF4).",
+)
+@click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
+def cooling_cmd(snapshot, uvb, redshift, X, table_path, output, force, as_json):
+    """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
+    from hydrotools.cooling.tables import CoolingTableLookup
+    from hydrotools.post.physics import cooling_per_particle
+
+    check_output(output, force)
+    snap = open_snapshot(snapshot)
+    model = _cooling_model(snap, uvb, redshift, X)
+    table = None
+    if table_path is not None:
+        table = CoolingTableLookup(open_dataset(table_path), model.redshift)
+    gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
+    with _progress(gas.sizes["particle"], "cooling") as bar:
+        ds = cooling_per_particle(gas, model, table, progress=bar)
+    mass = gas["Masses"].values
+    luminosity = float(np.sum(ds["net_cooling"].values * mass / gas["Density"].values))
+    figures = {
+        "particles": int(ds.sizes["particle"]),
+        "redshift": model.redshift,
+        "T_median_K": float(np.median(ds["T"].values)),
+        "cooling_time_min_s": float(ds["cooling_time"].min()),
+        "cooling_time_median_s": float(ds["cooling_time"].median()),
+        "net_cooling_luminosity_erg_s": luminosity,
+    }
+    ds.attrs["net_cooling_luminosity_erg_s"] = luminosity
+    params = _parameters(
+        snapshot,
+        uvb=uvb,
+        redshift=model.redshift,
+        hydrogen_fraction=X,
+        table=None if table_path is None else str(table_path),
+    )
+    write_dataset(ds, output, parameters=params, command=command_line(), force=force)
+    if as_json:
+        click.echo(json.dumps(figures, indent=2))
+    else:
+        click.echo(
+            f"wrote {output}: {figures['particles']} gas particles, median T = "
+            f"{figures['T_median_K']:.4g} K, median cooling time = "
+            f"{figures['cooling_time_median_s']:.4g} s"
+        )
+
+
+#: GADGET-4 parameter names of the SH03 model -> hydrotools config keys (and conversions)
+GADGET_SH03 = {
+    "FactorSN": "beta",
+    "FactorEVP": "A0",
+    "TempSupernova": "T_SN",
+    "TempClouds": "T_cold",
+}
+
+
+def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
+    """``--set`` overrides from a GADGET-4 snapshot's Parameters (MaxSfrTimescale, ...)."""
+    from hydrotools.constants import YEAR
+    from hydrotools.errors import InputError
+
+    p = snap.parameters
+    missing = [k for k in ("MaxSfrTimescale", *GADGET_SH03) if k not in p]
+    if missing:
+        raise InputError(
+            f"{snap.path}: Parameters has no {', '.join(missing)} "
+            "(not a GADGET-4 star-formation run)"
+        )
+    time_unit = snap.units["UnitLength_in_cm"] / snap.units["UnitVelocity_in_cm_per_s"]
+    hubble = float(p.get("HubbleParam", 1.0)) or 1.0
+    t0 = float(p["MaxSfrTimescale"]) * time_unit / hubble / YEAR
+    out = [f"t0_star={t0!r}"]
+    out += [f"{ours}={float(p[key])!r}" for key, ours in GADGET_SH03.items()]
+    return out
+
+
+@post.command("sfr")
+@SNAP
+@config_options
+@click.option(
+    "--snapshot-parameters",
+    is_flag=True,
+    help="Take t0*, beta, A0, T_SN and T_cold from a GADGET-4 snapshot's Parameters "
+    "(MaxSfrTimescale, FactorSN, FactorEVP, TempSupernova, TempClouds).",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="Per-particle dataset (netCDF4).",
+)
+@click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
+@click.option("--json", "as_json", is_flag=True, help="Print the totals as JSON.")
+def sfr_cmd(snapshot, config_path, overrides, snapshot_parameters, output, force, as_json):
+    """SH03 cold fraction, effective pressure and SFR of every gas particle, and the total.
+
+    The config is the `hydrotools sfr` one (configs/sh03.yaml; its uvb and redshift set the
+    hot phase's cooling). A snapshot's own StarFormationRate is carried along and compared.
+    """
+    from hydrotools.post.physics import sfr_per_particle
+    from hydrotools.sfr.config import SFRConfig, build_model
+
+    check_output(output, force)
+    snap = open_snapshot(snapshot)
+    extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
+    cfg = load(SFRConfig, config_path, (*overrides, *extra))
+    model = build_model(cfg)
+    gas = snap.particles(0, ["ParticleIDs", "Density", "Masses"])
+    if "StarFormationRate" in snap.fields(0):
+        gas = snap.particles(0, ["ParticleIDs", "Density", "Masses", "StarFormationRate"])
+    with _progress(gas.sizes["particle"], "sfr") as bar:
+        ds = sfr_per_particle(gas, model, progress=bar)
+    figures = {
+        "particles": int(ds.sizes["particle"]),
+        "star_forming": int(np.sum(ds["sfr"].values > 0)),
+        "total_sfr_Msun_yr": ds.attrs["total_sfr"],
+        "n_H_threshold_cm3": model.nH_th,
+    }
+    if "sfr_snapshot" in ds:
+        ours, theirs = ds["sfr"].values, ds["sfr_snapshot"].values
+        both = (ours > 0) & (theirs > 0)
+        ratio = ours[both] / theirs[both] - 1
+        figures |= {
+            "total_sfr_snapshot_Msun_yr": ds.attrs["total_sfr_snapshot"],
+            "total_relative_difference": ds.attrs["total_sfr"] / ds.attrs["total_sfr_snapshot"] - 1
+            if ds.attrs["total_sfr_snapshot"] > 0
+            else None,
+            "per_particle_relative_difference_percentiles": {
+                str(q): float(np.percentile(ratio, q)) for q in (0, 5, 50, 95, 100)
+            }
+            if ratio.size
+            else {},
+            "star_forming_only_here": int(np.sum((ours > 0) & (theirs == 0))),
+            "star_forming_only_in_snapshot": int(np.sum((ours == 0) & (theirs > 0))),
+        }
+    write_dataset(
+        ds,
+        output,
+        parameters={"snapshot": str(snapshot), **describe(cfg)},
+        command=command_line(),
+        force=force,
+    )
+    if as_json:
+        click.echo(json.dumps(figures, indent=2))
+    else:
+        line = f"wrote {output}: total SFR {figures['total_sfr_Msun_yr']:.5g} Msun/yr"
+        if "total_sfr_snapshot_Msun_yr" in figures:
+            line += (
+                f" (snapshot: {figures['total_sfr_snapshot_Msun_yr']:.5g}, "
+                f"{figures['total_relative_difference']:+.3%})"
+            )
+        click.echo(line)

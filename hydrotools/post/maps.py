@@ -1,0 +1,335 @@
+"""Maps, profiles and phase diagrams of snapshot particles.
+
+* Projections (column density and mass-weighted means along a line of sight) deposit each
+  particle's kernel integrated through the whole box along the axis,
+  Sigma(R) = sum_b m_b F(R_b / H_b) / H_b^2 with F(s) = int W(sqrt(s^2 + t^2), 1) dt (the
+  kernel of :mod:`hydrotools.sph.kernels`, support 1), tabulated once in s^2 (the column of
+  the seed's "Discretization" interpolant f = rho); a mass-weighted mean of q is
+  sum_b m_b q_b F_b / H_b^2 over the column density.
+* Slices evaluate the same sums with W itself at the plane's distance (the seed's density
+  sum and interpolant at the pixel centres, each particle with its own H_b: a scatter).
+* A particle whose support covers no pixel centre (H_b below the pixel size) puts its whole
+  column into the pixel that holds it, so a projection conserves mass at any resolution.
+
+Everything here streams over particle chunks: the maps and histograms are accumulated chunk
+by chunk, so snapshots larger than memory are processed piece by piece.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Iterator
+
+import numba
+import numpy as np
+import xarray as xr
+
+from hydrotools.errors import InputError
+from hydrotools.sph.kernels import KERNELS, evaluate, kernel_values
+
+_JIT = {"cache": True, "nogil": True}
+
+#: Number of s^2 samples of the projected-kernel table.
+N_TABLE = 4096
+
+
+@functools.lru_cache(maxsize=4)
+def projected_kernel_table(kernel: str, n: int = N_TABLE) -> np.ndarray:
+    """F(s) = int W(sqrt(s^2 + t^2), H = 1) dt on a uniform grid of s^2 in [0, 1], shape (n,).
+
+    The line-of-sight integral of the 3-D kernel of support 1 (so a particle's column at
+    projected distance R is m F(R / H) / H^2); F(1) = 0 and int F 2 pi s ds = 1. Computed with
+    256-point Gauss-Legendre quadrature in t on each side of the cubic spline's break at r = 1/2.
+    """
+    k = KERNELS[kernel]
+    s2 = np.linspace(0.0, 1.0, n)
+    x, wq = np.polynomial.legendre.leggauss(256)
+    tmax = np.sqrt(np.maximum(1.0 - s2, 0.0))
+    # the cubic spline's second derivative jumps at r = 1/2: split the t range there
+    tb = np.sqrt(np.maximum(0.25 - s2, 0.0))
+    out = np.zeros(n)
+    for lo, hi in ((np.zeros(n), tb), (tb, tmax)):
+        t = 0.5 * (hi - lo)[:, None] * x + 0.5 * (hi + lo)[:, None]
+        r = np.sqrt(s2[:, None] + t * t)
+        W = evaluate(k, 3, r.ravel(), 1.0)[0].reshape(r.shape)
+        out += 2.0 * 0.5 * (hi - lo) * (W @ wq)
+    out[-1] = 0.0
+    out.flags.writeable = False  # shared by every caller (cached)
+    return out
+
+
+@numba.njit(inline="always", **_JIT)
+def _table_value(table, q2):
+    n = table.size - 1
+    x = q2 * n
+    i = int(x)
+    if i >= n:
+        return 0.0
+    f = x - i
+    return table[i] * (1.0 - f) + table[i + 1] * f
+
+
+@numba.njit(parallel=True, **_JIT)
+def deposit(
+    u,
+    v,
+    w,
+    H,
+    weight,
+    values,
+    u0,
+    v0,
+    pix,
+    nu,
+    nv,
+    period_u,
+    period_v,
+    slice_at,
+    table,
+    kernel,
+    n_chunks,
+    maps,
+):
+    """Add every particle's kernel to pixel maps (in parallel over particle chunks).
+
+    Projection (``slice_at`` NaN): pixel (i, j) at (u0 + (i + 1/2) pix, v0 + (j + 1/2) pix)
+    receives weight_b F(R^2 / H_b^2) / H_b^2 (``table``: :func:`projected_kernel_table`), R
+    the pixel-particle distance in the (u, v) plane. Slice (``slice_at`` = w0): weight_b
+    W(sqrt(R^2 + (w_b - w0)^2), H_b). ``maps[0]`` gets the weighted kernel, ``maps[1 + k]``
+    the same times ``values[:, k]``. Periods > 0 wrap the plane (a periodic box seen whole).
+    Unresolved particles (no pixel centre within H_b) go whole into their own pixel.
+
+    Each of ``n_chunks`` contiguous particle ranges (one per thread) fills a private copy of
+    the maps; the copies are added in order, so the result does not depend on scheduling.
+
+    Shapes: u, v, w, H, weight (N,); values (N, K); maps (K + 1, nu, nv), accumulated.
+    """
+    n = u.size
+    n_val = values.shape[1]
+    size = (n + n_chunks - 1) // n_chunks
+    private = np.zeros((n_chunks, n_val + 1, nu, nv))
+    project = np.isnan(slice_at)
+    for c in numba.prange(n_chunks):
+        out = private[c]
+        for b in range(c * size, min((c + 1) * size, n)):
+            Hb = H[b]
+            if project:
+                amp = weight[b] / (Hb * Hb)
+                dw2 = 0.0
+            else:
+                dw = w[b] - slice_at
+                dw2 = dw * dw
+                if dw2 >= Hb * Hb:
+                    continue
+                amp = weight[b]
+            ci = (u[b] - u0) / pix - 0.5
+            cj = (v[b] - v0) / pix - 0.5
+            reach = Hb / pix
+            i_lo = int(np.ceil(ci - reach))
+            i_hi = int(np.floor(ci + reach))
+            j_lo = int(np.ceil(cj - reach))
+            j_hi = int(np.floor(cj + reach))
+            if period_u <= 0.0:
+                i_lo, i_hi = max(i_lo, 0), min(i_hi, nu - 1)
+            if period_v <= 0.0:
+                j_lo, j_hi = max(j_lo, 0), min(j_hi, nv - 1)
+            inv_H2 = 1.0 / (Hb * Hb)
+            hit = False
+            for i in range(i_lo, i_hi + 1):
+                du = (i - ci) * pix
+                ii = i % nu if period_u > 0.0 else i
+                for j in range(j_lo, j_hi + 1):
+                    dv = (j - cj) * pix
+                    R2 = du * du + dv * dv
+                    if project:
+                        q2 = R2 * inv_H2
+                        if q2 >= 1.0:
+                            continue
+                        kval = amp * _table_value(table, q2)
+                    else:
+                        r2 = R2 + dw2
+                        if r2 >= Hb * Hb:
+                            continue
+                        kval = amp * kernel_values(kernel, 3, np.sqrt(r2), Hb)[0]
+                    jj = j % nv if period_v > 0.0 else j
+                    hit = True
+                    out[0, ii, jj] += kval
+                    for k in range(n_val):
+                        out[1 + k, ii, jj] += kval * values[b, k]
+            if not hit and project:
+                i = int(np.floor(ci + 0.5))
+                j = int(np.floor(cj + 0.5))
+                if period_u > 0.0:
+                    i %= nu
+                if period_v > 0.0:
+                    j %= nv
+                if 0 <= i < nu and 0 <= j < nv:
+                    total = weight[b] / (pix * pix)
+                    out[0, i, j] += total
+                    for k in range(n_val):
+                        out[1 + k, i, j] += total * values[b, k]
+    for c in range(n_chunks):
+        maps += private[c]
+
+
+def chunks(ds: xr.Dataset, names: list[str], size: int) -> Iterator[dict[str, np.ndarray]]:
+    """Load ``names`` of ``ds`` ``size`` particles at a time (numpy arrays)."""
+    n = ds.sizes["particle"]
+    for lo in range(0, n, size):
+        part = ds[names].isel(particle=slice(lo, min(lo + size, n)))
+        yield {name: np.asarray(part[name].values) for name in names}
+
+
+def require(ds: xr.Dataset, names: list[str], what: str) -> None:
+    missing = [n for n in names if n not in ds]
+    if missing:
+        raise InputError(
+            f"{ds.attrs.get('source', 'snapshot')}: {what} needs PartType"
+            f"{ds.attrs.get('particle_type', 0)}/{', '.join(missing)}, which it does not have"
+        )
+
+
+def sph_map(
+    gas: xr.Dataset,
+    *,
+    axis: int = 2,
+    center: np.ndarray | None = None,
+    width: float | None = None,
+    npix: int = 256,
+    fields: tuple[str, ...] = (),
+    slice_at: float | None = None,
+    chunk_size: int = 1 << 20,
+    progress: Callable[[int], None] | None = None,
+) -> xr.Dataset:
+    """Projection (or slice) of gas particles onto an ``npix`` x ``npix`` grid.
+
+    Parameters
+    ----------
+    gas : xarray.Dataset
+        From :meth:`~hydrotools.io.snapshots.Snapshot.particles` (cgs): needs Coordinates,
+        Masses, SmoothingLength (support radius) and ``fields``.
+    axis : int
+        Line of sight (0, 1, 2 = x, y, z); the map's axes are the other two in order.
+    center : numpy.ndarray, shape (3,), optional
+        Map centre [cm]; default the box centre.
+    width : float, optional
+        Side of the square map [cm]; default the box side across the map.
+    npix : int
+    fields : tuple of str
+        Fields to map as mass-weighted means (e.g. ``"InternalEnergy"``): along the line of
+        sight for projections, sum m_b q_b W_b / sum m_b W_b at the pixel for slices.
+    slice_at : float, optional
+        A slice through ``center`` on the plane at this coordinate along ``axis`` [cm]
+        instead of a projection through the whole box.
+    chunk_size : int
+        Particles loaded at a time.
+    progress : callable, optional
+        Called with the number of particles done after each chunk.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``column_density`` [g cm^-2] (projection) or ``density`` [g cm^-3] (slice), and
+        ``<field>`` mass-weighted means in their units, over ``(x, y)`` pixel centres [cm].
+    """
+    need = ["Coordinates", "Masses", "SmoothingLength", *fields]
+    require(gas, need, "a map")
+    box = np.asarray(gas.attrs["box_cm"], dtype=float)
+    periodic = bool(gas.attrs.get("periodic", 1))
+    center = box / 2 if center is None else np.asarray(center, dtype=float)
+    au, av = [a for a in range(3) if a != axis]
+    width = float(box[au]) if width is None else float(width)
+    if not width > 0 or npix < 1:
+        raise InputError(f"map width {width!r} and npix {npix!r} must be > 0")
+    pix = width / npix
+    u0, v0 = center[au] - width / 2, center[av] - width / 2
+    whole = periodic and np.isclose(width, box[au]) and np.isclose(width, box[av])
+    period_u, period_v = (box[au], box[av]) if whole else (0.0, 0.0)
+    kernel = gas.attrs.get("kernel", "cubic")
+    table = projected_kernel_table(kernel)
+    maps = np.zeros((len(fields) + 1, npix, npix))
+    done = 0
+    for part in chunks(gas, list(dict.fromkeys(need)), chunk_size):
+        x = part["Coordinates"]
+        m = part["Masses"]
+        vals = np.stack([part[f] for f in fields], 1) if fields else np.zeros((len(m), 0))
+        u, v, w = x[:, au], x[:, av], x[:, axis]
+        if whole:  # wrap into the map's periodic frame
+            u = u0 + (u - u0) % box[au]
+            v = v0 + (v - v0) % box[av]
+        deposit(
+            np.ascontiguousarray(u),
+            np.ascontiguousarray(v),
+            np.ascontiguousarray(w),
+            part["SmoothingLength"],
+            m,
+            np.ascontiguousarray(vals),
+            u0,
+            v0,
+            pix,
+            npix,
+            npix,
+            period_u,
+            period_v,
+            np.nan if slice_at is None else float(slice_at),
+            table,
+            KERNELS[kernel],
+            numba.get_num_threads(),
+            maps,
+        )
+        done += len(m)
+        if progress is not None:
+            progress(done)
+    names = "xyz"
+    coords = {
+        "x": (
+            "x",
+            u0 + (np.arange(npix) + 0.5) * pix,
+            {"units": "cm", "long_name": f"{names[au]}"},
+        ),
+        "y": (
+            "y",
+            v0 + (np.arange(npix) + 0.5) * pix,
+            {"units": "cm", "long_name": f"{names[av]}"},
+        ),
+    }
+    if slice_at is None:
+        data = {
+            "column_density": (
+                ("x", "y"),
+                maps[0],
+                {"units": "g cm^-2", "long_name": f"column density along {names[axis]}"},
+            )
+        }
+    else:
+        data = {
+            "density": (
+                ("x", "y"),
+                maps[0],
+                {
+                    "units": "g cm^-3",
+                    "long_name": f"SPH density on {names[axis]} = {slice_at:g} cm",
+                },
+            )
+        }
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for k, name in enumerate(fields):
+            data[name] = (
+                ("x", "y"),
+                maps[1 + k] / maps[0],
+                {
+                    "units": gas[name].attrs["units"],
+                    "long_name": f"mass-weighted {gas[name].attrs['long_name']}",
+                },
+            )
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(
+        kind="post_map",
+        mode="projection" if slice_at is None else "slice",
+        axis=names[axis],
+        source=gas.attrs.get("source", ""),
+        code=gas.attrs.get("code", ""),
+        time=gas.attrs.get("time", 0.0),
+        kernel=kernel,
+    )
+    return ds

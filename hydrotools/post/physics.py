@@ -1,0 +1,209 @@
+"""Cooling and SH03 star formation evaluated for every gas particle of a snapshot.
+
+The gas is taken as primordial H + He with the model's hydrogen fraction X: n_H = X rho / m_p.
+Temperatures come from the specific internal energy u with the Katz96 equilibrium mean
+molecular weight (iterated with the abundances, :meth:`CoolingModel.temperature`), not from a
+code's own electron abundance, so every snapshot is treated alike.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import xarray as xr
+
+from hydrotools.constants import GAMMA, K_BOLTZMANN, M_PROTON, M_SUN, YEAR
+from hydrotools.cooling import CoolingModel
+from hydrotools.cooling.model import SPECIES
+from hydrotools.cooling.tables import CoolingTableLookup
+from hydrotools.errors import InputError
+from hydrotools.post.maps import chunks, require
+from hydrotools.sfr.sh03 import SH03Model
+
+_SPECIES_LONG = {
+    "x_HI": "n_HI / n_H",
+    "x_HII": "n_HII / n_H",
+    "x_HeI": "n_HeI / n_H",
+    "x_HeII": "n_HeII / n_H",
+    "x_HeIII": "n_HeIII / n_H",
+    "x_e": "n_e / n_H",
+}
+
+
+def _where(gas: xr.Dataset, ids: np.ndarray, exc: InputError) -> InputError:
+    return InputError(f"{gas.attrs.get('source', 'snapshot')}: {exc} (particles {ids[:3]}...)")
+
+
+def temperature_from_ionisation(
+    u: np.ndarray, electron_abundance: np.ndarray, hydrogen_fraction: float
+) -> np.ndarray:
+    """T [K] from u [erg g^-1] and a code's n_e / n_H: mu = 4 / (1 + 3 X + 4 X x_e) (shape of u).
+
+    The ideal-gas relation T = (gamma - 1) u mu m_p / k of GADGET's cooling (gamma = 5/3).
+    """
+    X = hydrogen_fraction
+    mu = 4.0 / (1.0 + 3.0 * X + 4.0 * X * electron_abundance)
+    return (GAMMA - 1.0) * u * mu * M_PROTON / K_BOLTZMANN
+
+
+def cooling_per_particle(
+    gas: xr.Dataset,
+    model: CoolingModel,
+    table: CoolingTableLookup | None = None,
+    chunk_size: int = 1 << 18,
+    progress: Callable[[int], None] | None = None,
+) -> xr.Dataset:
+    """Katz96 equilibrium state, net cooling rate and cooling time of every gas particle.
+
+    Parameters
+    ----------
+    gas : xarray.Dataset
+        PartType0 of a snapshot (cgs): Density, InternalEnergy, ParticleIDs.
+    model : CoolingModel
+        Hydrogen fraction, UV background and redshift.
+    table : CoolingTableLookup, optional
+        Take Lambda_net from this table (bilinear in log n_H, log T) instead of solving the
+        rates directly; the abundances and T are solved directly either way.
+    chunk_size : int
+        Particles evaluated at a time.
+    progress : callable, optional
+        Called with the number of particles done.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``particle`` (N,): ``ParticleIDs``, ``n_H`` [cm^-3], ``T`` [K], ``mu``, the six
+        abundances, ``net_cooling`` Lambda_net [erg s^-1 cm^-3] (> 0 cooling),
+        ``cooling_time`` u rho / |Lambda_net| [s] and ``du_dt`` -Lambda_net / rho [erg g^-1 s^-1].
+    """
+    need = ["ParticleIDs", "Density", "InternalEnergy"]
+    require(gas, need, "post cooling")
+    X = model.hydrogen_fraction
+    parts: dict[str, list[np.ndarray]] = {}
+    done = 0
+    for part in chunks(gas, need, chunk_size):
+        rho, u, ids = part["Density"], part["InternalEnergy"], part["ParticleIDs"]
+        nH = X * rho / M_PROTON
+        try:
+            T = model.temperature(nH, u)
+            eq = model.channels(nH, T)
+            net = eq["net_cooling"] if table is None else table.net_cooling(nH, T)
+        except InputError as exc:
+            raise _where(gas, ids, exc) from None
+        with np.errstate(divide="ignore"):
+            t_cool = u * rho / np.abs(net)
+        row = {"ParticleIDs": ids, "n_H": nH, "T": T, "mu": eq["mu"], "net_cooling": net}
+        row |= {s: eq[s] for s in SPECIES}
+        row |= {"cooling_time": t_cool, "du_dt": -net / rho}
+        for k, v in row.items():
+            parts.setdefault(k, []).append(np.asarray(v))
+        done += len(ids)
+        if progress is not None:
+            progress(done)
+    attrs = {
+        "ParticleIDs": ("1", "particle identifier"),
+        "n_H": ("cm^-3", "hydrogen number density X rho / m_p"),
+        "T": ("K", "temperature (Katz96 equilibrium mu)"),
+        "mu": ("1", "mean molecular weight"),
+        "net_cooling": ("erg s^-1 cm^-3", "net cooling rate Lambda_net (cooling - heating)"),
+        "cooling_time": ("s", "cooling time u rho / |Lambda_net|"),
+        "du_dt": ("erg g^-1 s^-1", "radiative du/dt = -Lambda_net / rho"),
+    } | {s: ("1", f"equilibrium abundance {_SPECIES_LONG[s]}") for s in SPECIES}
+    ds = xr.Dataset(
+        {
+            k: ("particle", np.concatenate(v), {"units": attrs[k][0], "long_name": attrs[k][1]})
+            for k, v in parts.items()
+        }
+    )
+    ds.attrs.update(
+        kind="post_cooling",
+        source=gas.attrs.get("source", ""),
+        code=gas.attrs.get("code", ""),
+        time=gas.attrs.get("time", 0.0),
+        redshift=model.redshift,
+        hydrogen_fraction=X,
+        uvb=type(model.uvb).__name__,
+        net_cooling_from="table" if table is not None else "direct",
+    )
+    return ds
+
+
+def sfr_per_particle(
+    gas: xr.Dataset,
+    model: SH03Model,
+    chunk_size: int = 1 << 18,
+    progress: Callable[[int], None] | None = None,
+) -> xr.Dataset:
+    """SH03 quasi-static state and star formation rate of every gas particle.
+
+    Parameters
+    ----------
+    gas : xarray.Dataset
+        PartType0 (cgs): Density, Masses, ParticleIDs; a code's own ``StarFormationRate`` is
+        carried along for comparison when present.
+    model : SH03Model
+    chunk_size : int
+    progress : callable, optional
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``particle``: ``ParticleIDs``, ``x_cold``, ``P_eff`` [erg cm^-3], ``u_eff``
+        [erg g^-1], ``t_star`` [yr] (inf below the threshold), ``sfr`` [Msun yr^-1] =
+        (1 - beta) x m / t* and, if the snapshot has one, ``sfr_snapshot`` [Msun yr^-1].
+        ``attrs``: ``total_sfr`` (and ``total_sfr_snapshot``) [Msun yr^-1], the threshold
+        ``n_H_threshold`` [cm^-3].
+    """
+    need = ["ParticleIDs", "Density", "Masses"]
+    require(gas, need, "post sfr")
+    own = "StarFormationRate" in gas
+    names = [*need, "StarFormationRate"] if own else need
+    parts: dict[str, list[np.ndarray]] = {}
+    done = 0
+    for part in chunks(gas, names, chunk_size):
+        try:
+            res = model.evaluate(part["Density"])
+        except InputError as exc:
+            raise _where(gas, part["ParticleIDs"], exc) from None
+        row = {
+            "ParticleIDs": part["ParticleIDs"],
+            "x_cold": res["x_cold"],
+            "P_eff": res["P_eff"],
+            "u_eff": res["u_eff"],
+            "t_star": res["t_star"],
+            "sfr": res["sfr_per_mass"] * part["Masses"] / M_SUN,
+        }
+        if own:
+            row["sfr_snapshot"] = part["StarFormationRate"] * YEAR / M_SUN
+        for k, v in row.items():
+            parts.setdefault(k, []).append(np.asarray(v))
+        done += len(part["Masses"])
+        if progress is not None:
+            progress(done)
+    attrs = {
+        "ParticleIDs": ("1", "particle identifier"),
+        "x_cold": ("1", "SH03 cold cloud mass fraction x"),
+        "P_eff": ("erg cm^-3", "SH03 effective pressure"),
+        "u_eff": ("erg g^-1", "SH03 effective specific energy"),
+        "t_star": ("yr", "SH03 star formation timescale t* (inf below threshold)"),
+        "sfr": ("Msun yr^-1", "SH03 star formation rate (1 - beta) x m / t*"),
+        "sfr_snapshot": ("Msun yr^-1", "star formation rate stored in the snapshot"),
+    }
+    ds = xr.Dataset(
+        {
+            k: ("particle", np.concatenate(v), {"units": attrs[k][0], "long_name": attrs[k][1]})
+            for k, v in parts.items()
+        }
+    )
+    ds.attrs.update(
+        kind="post_sfr",
+        source=gas.attrs.get("source", ""),
+        code=gas.attrs.get("code", ""),
+        time=gas.attrs.get("time", 0.0),
+        total_sfr=float(ds["sfr"].sum()),
+        n_H_threshold=model.nH_th,
+    )
+    if own:
+        ds.attrs["total_sfr_snapshot"] = float(ds["sfr_snapshot"].sum())
+    return ds

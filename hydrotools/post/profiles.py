@@ -1,0 +1,185 @@
+"""Radial and cylindrical profiles and mass-weighted phase diagrams, streamed over chunks."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import xarray as xr
+
+from hydrotools.errors import InputError
+from hydrotools.post.maps import chunks, require
+
+
+def _offsets(x: np.ndarray, center: np.ndarray, box: np.ndarray, periodic: bool) -> np.ndarray:
+    d = x - center
+    if periodic:
+        d -= box * np.round(d / box)
+    return d
+
+
+def profile(
+    ds: xr.Dataset,
+    *,
+    fields: tuple[str, ...] = (),
+    center: np.ndarray | None = None,
+    bins: int = 32,
+    r_max: float | None = None,
+    log: bool = False,
+    cylinder_axis: int | None = None,
+    height: float | None = None,
+    chunk_size: int = 1 << 20,
+    progress: Callable[[int], None] | None = None,
+) -> xr.Dataset:
+    """Mass-weighted radial (spherical) or cylindrical profile of particles.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Particles (cgs) with Coordinates, Masses and ``fields``.
+    fields : tuple of str
+        Profiled as mass-weighted means per bin.
+    center : numpy.ndarray, shape (3,), optional
+        Centre [cm]; default the box centre. Periodic boxes use minimum-image offsets.
+    bins : int
+    r_max : float, optional
+        Outer radius [cm]; default half the smallest box side.
+    log : bool
+        Logarithmic bins from r_max / 1000 (else linear from 0).
+    cylinder_axis : int, optional
+        Cylindrical radius about this axis through ``center`` (0, 1, 2) instead of spherical.
+    height : float, optional
+        Only particles within |z| < height / 2 of the centre along the cylinder axis [cm];
+        default the whole box.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``r`` (bin centres [cm], with ``r_lo``, ``r_hi`` edges): ``mass`` [g],
+        ``count``, ``density`` (mass / shell volume [g cm^-3]) or ``surface_density``
+        (mass / annulus area [g cm^-2]) for cylinders, and each field's mass-weighted mean.
+    """
+    require(ds, ["Coordinates", "Masses", *fields], "a profile")
+    box = np.asarray(ds.attrs["box_cm"], dtype=float)
+    periodic = bool(ds.attrs.get("periodic", 1))
+    center = box / 2 if center is None else np.asarray(center, dtype=float)
+    r_max = float(box.min() / 2 if r_max is None else r_max)
+    if not r_max > 0 or bins < 1:
+        raise InputError(f"profile r_max {r_max!r} and bins {bins!r} must be > 0")
+    edges = np.geomspace(r_max / 1000, r_max, bins + 1) if log else np.linspace(0, r_max, bins + 1)
+    mass = np.zeros(bins)
+    count = np.zeros(bins)
+    sums = np.zeros((len(fields), bins))
+    done = 0
+    for part in chunks(ds, ["Coordinates", "Masses", *fields], chunk_size):
+        d = _offsets(part["Coordinates"], center, box, periodic)
+        m = part["Masses"]
+        keep = np.ones(len(m), dtype=bool)
+        if cylinder_axis is None:
+            r = np.sqrt((d * d).sum(axis=1))
+        else:
+            others = [a for a in range(3) if a != cylinder_axis]
+            r = np.sqrt((d[:, others] ** 2).sum(axis=1))
+            if height is not None:
+                keep = np.abs(d[:, cylinder_axis]) < height / 2
+        idx = np.searchsorted(edges, r[keep], side="right") - 1
+        ok = (idx >= 0) & (idx < bins)
+        idx, mk = idx[ok], m[keep][ok]
+        mass += np.bincount(idx, mk, bins)
+        count += np.bincount(idx, None, bins)
+        for k, name in enumerate(fields):
+            sums[k] += np.bincount(idx, mk * part[name][keep][ok], bins)
+        done += len(m)
+        if progress is not None:
+            progress(done)
+    lo, hi = edges[:-1], edges[1:]
+    coords = {
+        "r": ("r", 0.5 * (lo + hi), {"units": "cm", "long_name": "bin centre radius"}),
+        "r_lo": ("r", lo, {"units": "cm", "long_name": "inner bin edge"}),
+        "r_hi": ("r", hi, {"units": "cm", "long_name": "outer bin edge"}),
+    }
+    data = {
+        "mass": ("r", mass, {"units": "g", "long_name": "mass in bin"}),
+        "count": ("r", count, {"units": "1", "long_name": "particles in bin"}),
+    }
+    if cylinder_axis is None:
+        vol = 4.0 / 3.0 * np.pi * (hi**3 - lo**3)
+        data["density"] = ("r", mass / vol, {"units": "g cm^-3", "long_name": "shell density"})
+    else:
+        area = np.pi * (hi**2 - lo**2)
+        data["surface_density"] = (
+            "r",
+            mass / area,
+            {"units": "g cm^-2", "long_name": "annulus surface density"},
+        )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for k, name in enumerate(fields):
+            data[name] = (
+                "r",
+                sums[k] / mass,
+                {
+                    "units": ds[name].attrs["units"],
+                    "long_name": f"mass-weighted {ds[name].attrs['long_name']}",
+                },
+            )
+    out = xr.Dataset(data, coords=coords)
+    out.attrs.update(
+        kind="post_profile",
+        geometry="spherical"
+        if cylinder_axis is None
+        else f"cylindrical about {'xyz'[cylinder_axis]}",
+        center_cm=center.tolist(),
+        source=ds.attrs.get("source", ""),
+        time=ds.attrs.get("time", 0.0),
+    )
+    return out
+
+
+def phase_diagram(
+    rho: np.ndarray,
+    T: np.ndarray,
+    mass: np.ndarray,
+    *,
+    rho_range: tuple[float, float] | None = None,
+    T_range: tuple[float, float] | None = None,
+    bins: int = 100,
+) -> xr.Dataset:
+    """Mass-weighted histogram of gas in (log rho, log T).
+
+    Parameters
+    ----------
+    rho, T, mass : numpy.ndarray, shape (N,)
+        Density [g cm^-3], temperature [K], mass [g].
+    rho_range, T_range : (float, float), optional
+        Histogram limits; default the data's extent.
+    bins : int
+
+    Returns
+    -------
+    xarray.Dataset
+        ``mass`` [g] over ``(log_rho, log_T)`` bin centres [log10 g cm^-3, log10 K] and
+        ``mass_fraction`` (mass over total gas mass).
+    """
+    for name, arr in (("rho", rho), ("T", T)):
+        if not np.all(np.isfinite(arr) & (arr > 0)):
+            raise InputError(f"phase diagram: {name} must be finite and > 0 for every particle")
+    lr, lt = np.log10(rho), np.log10(T)
+    rr = np.log10(rho_range) if rho_range else (lr.min(), lr.max() + 1e-9)
+    tr = np.log10(T_range) if T_range else (lt.min(), lt.max() + 1e-9)
+    H, er, et = np.histogram2d(lr, lt, bins=bins, range=[rr, tr], weights=mass)
+    cr, ct = 0.5 * (er[1:] + er[:-1]), 0.5 * (et[1:] + et[:-1])
+    return xr.Dataset(
+        {
+            "mass": (("log_rho", "log_T"), H, {"units": "g", "long_name": "gas mass in bin"}),
+            "mass_fraction": (
+                ("log_rho", "log_T"),
+                H / mass.sum(),
+                {"units": "1", "long_name": "fraction of the gas mass"},
+            ),
+        },
+        coords={
+            "log_rho": ("log_rho", cr, {"units": "log10(g cm^-3)", "long_name": "log10 density"}),
+            "log_T": ("log_T", ct, {"units": "log10(K)", "long_name": "log10 temperature"}),
+        },
+        attrs={"kind": "post_phase"},
+    )
