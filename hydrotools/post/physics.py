@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import xarray as xr
 
-from hydrotools.constants import GAMMA, K_BOLTZMANN, M_PROTON, M_SUN, YEAR
+from hydrotools.constants import M_PROTON, M_SUN, YEAR
 from hydrotools.cooling import CoolingModel
 from hydrotools.cooling.model import SPECIES
 from hydrotools.cooling.tables import CoolingTableLookup
@@ -33,18 +33,6 @@ _SPECIES_LONG = {
 
 def _where(gas: xr.Dataset, ids: np.ndarray, exc: InputError) -> InputError:
     return InputError(f"{gas.attrs.get('source', 'snapshot')}: {exc} (particles {ids[:3]}...)")
-
-
-def temperature_from_ionisation(
-    u: np.ndarray, electron_abundance: np.ndarray, hydrogen_fraction: float
-) -> np.ndarray:
-    """T [K] from u [erg g^-1] and a code's n_e / n_H: mu = 4 / (1 + 3 X + 4 X x_e) (shape of u).
-
-    The ideal-gas relation T = (gamma - 1) u mu m_p / k of GADGET's cooling (gamma = 5/3).
-    """
-    X = hydrogen_fraction
-    mu = 4.0 / (1.0 + 3.0 * X + 4.0 * X * electron_abundance)
-    return (GAMMA - 1.0) * u * mu * M_PROTON / K_BOLTZMANN
 
 
 def cooling_per_particle(

@@ -1,0 +1,181 @@
+"""``hydrotools post`` as a user drives it, on the real SWIFT and GADGET-4 snapshots."""
+
+import json
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from hydrotools.cli import main
+from hydrotools.io import open_dataset
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_info(swift_path, gadget4_path):
+    r = run("post", "info", swift_path, "--json")
+    assert r.exit_code == 0
+    info = json.loads(r.output)
+    assert info["code"] == "SWIFT" and info["particles"]["PartType0"]["count"] == 4096
+    assert info["smoothing_length_to_support_radius"] == pytest.approx(1.825742, rel=1e-6)
+    r = run("post", "info", gadget4_path)
+    assert r.exit_code == 0
+    assert "GADGET-4" in r.output and "PartType4 (stars): 2834 particles" in r.output
+    assert "StarFormationRate [g s^-1]" in r.output
+
+
+def test_map_profile_phase(swift_path, gadget4_path, tmp_path):
+    r = run(
+        "post",
+        "map",
+        swift_path,
+        "-o",
+        tmp_path / "m.nc",
+        "--png",
+        tmp_path / "m.png",
+        "--npix",
+        32,
+        "--field",
+        "InternalEnergy",
+    )
+    assert r.exit_code == 0, r.output
+    ds = open_dataset(tmp_path / "m.nc")
+    # the SWIFT box holds 1 g in 1 cm^2 of sky: the mean column density is 1 g cm^-2 (mass
+    # conservation of the projection, 32 pixels per side resolve H >= 0.11 cm: 1e-3)
+    assert float(ds["column_density"].mean()) == pytest.approx(1.0, rel=1e-3)
+    assert (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "m_InternalEnergy.png").exists()
+    r = run(
+        "post",
+        "map",
+        gadget4_path,
+        "-o",
+        tmp_path / "s.nc",
+        "--slice",
+        0.5,
+        "--axis",
+        "x",
+        "--width",
+        0.5,
+        "--center",
+        "0.5,0.5,0.5",
+        "--npix",
+        16,
+    )
+    assert r.exit_code == 0, r.output
+    assert open_dataset(tmp_path / "s.nc").attrs["mode"] == "slice"
+    r = run(
+        "post",
+        "profile",
+        swift_path,
+        "-o",
+        tmp_path / "p.nc",
+        "--png",
+        tmp_path / "p.png",
+        "--field",
+        "Pressure",
+        "--bins",
+        8,
+    )
+    assert r.exit_code == 0, r.output
+    p = open_dataset(tmp_path / "p.nc")
+    # every particle within r_max = 0.5 of the centre is counted once
+    with h5py.File(swift_path) as f:
+        d = f["PartType0/Coordinates"][:] - 0.5
+    assert p["count"].sum() == np.sum(np.linalg.norm(d, axis=1) < 0.5)
+    r = run(
+        "post",
+        "profile",
+        gadget4_path,
+        "-o",
+        tmp_path / "c.nc",
+        "--cylinder",
+        "z",
+        "--height",
+        0.2,
+        "--log",
+    )
+    assert r.exit_code == 0, r.output
+    r = run(
+        "post",
+        "phase",
+        gadget4_path,
+        "-o",
+        tmp_path / "ph.nc",
+        "--png",
+        tmp_path / "ph.png",
+        "--uvb",
+        "treecool",
+        "--bins",
+        20,
+    )
+    assert r.exit_code == 0, r.output
+    ph = open_dataset(tmp_path / "ph.nc")
+    assert float(ph["mass_fraction"].sum()) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_sfr_matches_gadget4(gadget4_path, tmp_path):
+    """SH03 per particle with the snapshot's own parameters against GADGET-4's own SFR."""
+    r = run(
+        "post",
+        "sfr",
+        gadget4_path,
+        "--snapshot-parameters",
+        "--set",
+        "uvb=treecool",
+        "-o",
+        tmp_path / "sfr.nc",
+        "--json",
+    )
+    assert r.exit_code == 0, r.output
+    fig = json.loads(r.output)
+    # the issue's bound: 1% for the total (measured -0.54%)
+    assert abs(fig["total_relative_difference"]) < 0.01
+    # every particle is star forming in both and the per-particle offset is one systematic
+    # shift (measured -0.541% ... -0.531%, tracking density): not scatter
+    q = fig["per_particle_relative_difference_percentiles"]
+    assert fig["star_forming_only_here"] == fig["star_forming_only_in_snapshot"] == 0
+    assert -0.01 < q["0"] and q["100"] < 0.01 and q["100"] - q["0"] < 1e-3
+    ds = open_dataset(tmp_path / "sfr.nc")
+    with h5py.File(gadget4_path) as f:
+        np.testing.assert_array_equal(ds["ParticleIDs"].values, f["PartType0/ParticleIDs"][:])
+    assert ds["sfr"].attrs["units"] == "Msun yr^-1"
+
+
+def test_cooling_json(gadget4_path, tmp_path):
+    r = run("post", "cooling", gadget4_path, "--uvb", "treecool", "-o", tmp_path / "c.nc", "--json")
+    assert r.exit_code == 0, r.output
+    fig = json.loads(r.output)
+    assert fig["particles"] == 1262 and fig["redshift"] == 0.0
+    ds = open_dataset(tmp_path / "c.nc")
+    # SH03 gas: GADGET-4 stores the effective u, ~ 4e4 K (u_eff of the effective EOS)
+    assert 2e4 < fig["T_median_K"] < 1e5 and np.all(ds["cooling_time"].values > 0)
+
+
+def test_refuses_to_overwrite_and_bad_input(gadget4_path, tmp_path):
+    out = tmp_path / "c.nc"
+    out.write_text("precious")
+    r = run("post", "cooling", gadget4_path, "-o", out)
+    assert r.exit_code == 2 and "--force" in r.output and out.read_text() == "precious"
+    junk = tmp_path / "junk.hdf5"
+    junk.write_text("no")
+    r = run("post", "info", junk)
+    assert r.exit_code == 2 and "junk.hdf5 is not an HDF5 snapshot" in r.output
+    r = run("post", "map", gadget4_path, "--type", 4, "-o", tmp_path / "m.nc")
+    assert r.exit_code == 2 and "PartType4 has no field 'SmoothingLength'" in r.output
+    bad = tmp_path / "nou.hdf5"
+    shutil.copy(gadget4_path, bad)
+    with h5py.File(bad, "a") as f:
+        del f["PartType0/InternalEnergy"]
+    r = run("post", "cooling", bad, "-o", tmp_path / "x.nc")
+    assert r.exit_code == 2 and "nou.hdf5: PartType0 has no field 'InternalEnergy'" in r.output
+    r = run("post", "sfr", tmp_path / "nou.hdf5", "--snapshot-parameters", "-o", tmp_path / "y.nc")
+    assert r.exit_code == 0  # sfr needs no InternalEnergy
+    with h5py.File(bad, "a") as f:
+        del f["Parameters"].attrs["FactorEVP"]
+    r = run("post", "sfr", bad, "--snapshot-parameters", "-o", tmp_path / "z.nc")
+    assert r.exit_code == 2 and "nou.hdf5: Parameters has no FactorEVP" in r.output
