@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+import xarray as xr
 
 from hydrotools.errors import InputError
 from hydrotools.sph.kernels import KERNELS, kernel_values
@@ -189,6 +190,34 @@ class SPHField:
             float(np.percentile(self.H, 99)),
         )
         object.__setattr__(self, "_grid", grid)
+
+    @classmethod
+    def from_particles(cls, gas: xr.Dataset, rho: str | None = "Density") -> SPHField:
+        """The particles of a snapshot Dataset (:meth:`Snapshot.particles`, cgs).
+
+        Parameters
+        ----------
+        gas : xarray.Dataset
+            Needs Coordinates, SmoothingLength (support radius H), Masses and, unless ``rho``
+            is None, that density field; loaded into memory (neighbour sums need all of it).
+        rho : str or None
+            Density field for the volumes m_b / rho_b; None computes the density sum.
+        """
+        from hydrotools.post.maps import require
+
+        need = ["Coordinates", "SmoothingLength", "Masses"] + ([rho] if rho else [])
+        require(gas, need, "SPH estimates")
+        pos = np.asarray(gas["Coordinates"].values, dtype=np.float64)
+        H = np.asarray(gas["SmoothingLength"].values, dtype=np.float64)
+        m = np.asarray(gas["Masses"].values, dtype=np.float64)
+        box = np.asarray(gas.attrs["box_cm"], dtype=np.float64)
+        periodic = bool(gas.attrs.get("periodic", 1))
+        kernel = str(gas.attrs.get("kernel", "cubic"))
+        if rho:
+            density = np.asarray(gas[rho].values, dtype=np.float64)
+        else:
+            density = density_sum(pos, H, m, box, periodic, 3, kernel)
+        return cls(pos, H, m, density, box, periodic, 3, kernel)
 
     def sums(
         self,

@@ -205,3 +205,22 @@ def test_bad_inputs():
         SPHField(pos, np.full(4, 0.1), np.ones(4), np.zeros(4), np.ones(3))
     with pytest.raises(InputError, match="half the periodic box"):
         SPHField(pos, np.full(4, 0.6), np.ones(4), np.ones(4), np.ones(3))
+
+
+def test_density_sum_reproduces_swift_and_gadget4(swift_path, gadget4_path):
+    """The smoothing-length convention checked against the codes' own densities."""
+    from hydrotools.io.snapshots import open_snapshot
+
+    gas = open_snapshot(swift_path).particles(0)
+    field = SPHField.from_particles(gas, rho=None)  # H = SWIFT's kernel gamma x h
+    # SWIFT's density sum with its h and our cubic spline of support H: the same numbers to
+    # its float32 storage and h tolerance (measured 1.8e-6)
+    np.testing.assert_allclose(field.rho, gas["Density"].values, rtol=1e-5)
+    gas = open_snapshot(gadget4_path).particles(0)
+    ours = SPHField.from_particles(gas, rho=None).rho
+    theirs = gas["Density"].values
+    rel = ours / theirs - 1
+    # GADGET-4 turns gas into stars after its density loop: particles that lost a neighbour
+    # that way have a smaller sum now (176 of 1262, never a larger one); the others agree to
+    # float32 (measured 86% within 1e-5)
+    assert np.all(rel < 1e-5) and np.mean(np.abs(rel) < 1e-5) > 0.8

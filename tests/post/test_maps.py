@@ -127,3 +127,12 @@ def test_map_needs_smoothing_lengths(gadget4_path):
         InputError, match=r"gadget4_sf_box_1Gyr\.hdf5: a map needs PartType4/SmoothingLength"
     ):
         sph_map(stars)
+
+
+def test_chunked_streaming_gives_the_same_map(gadget4_path):
+    # larger-than-memory snapshots are mapped chunk by chunk; the sums only change order
+    gas = open_snapshot(gadget4_path).particles(0, chunk_size=100)
+    a = sph_map(gas, npix=32, fields=("InternalEnergy",))
+    b = sph_map(gas, npix=32, fields=("InternalEnergy",), chunk_size=97)
+    for name in a.data_vars:
+        np.testing.assert_allclose(b[name].values, a[name].values, rtol=1e-12)

@@ -220,3 +220,16 @@ def test_our_own_snapshot(tmp_path):
     np.testing.assert_allclose(ds["Density"].values, 3.0 / 2.0**3)
     np.testing.assert_allclose(ds["InternalEnergy"].values, 25.0)
     np.testing.assert_allclose(ds["SmoothingLength"].values, 1.0)
+
+
+def test_lazy_fields_compute_in_worker_processes(gadget4_path):
+    # a dask.distributed cluster runs the graph in other processes: the fields must pickle
+    # and open the file on their own (no shared h5py handle); the processes scheduler shows it
+    import dask
+
+    gas = open_snapshot(gadget4_path).particles(0, ["Density", "Coordinates"], chunk_size=300)
+    with h5py.File(gadget4_path) as f:
+        rho = f["PartType0/Density"][:].astype(float) * f["PartType0/Density"].attrs["to_cgs"]
+    with dask.config.set(scheduler="processes", num_workers=2):
+        total = float(gas["Density"].sum().compute())
+    assert total == pytest.approx(rho.sum(), rel=1e-12)
