@@ -138,12 +138,11 @@ def test_constant_fields(glass):
     s = lattice(16).sums(np.full(16**3, 7.0))
     assert np.abs(s["gradient_plain"]).max() < 1e-11 * 7 * 16
     # ... but not on a glass, where the neighbours are not arranged symmetrically: its size is
-    # the particle noise, a fraction of A / H (measured RMS 0.1 A / H on this glass, no
-    # smaller at higher resolution for a fixed neighbour number); it is the floor that the
-    # difference forms remove
+    # the particle noise, RMS 0.022 A / H on 12^3, 16^3 and 24^3 glasses (48 neighbours), so it
+    # grows as 1/H at a fixed neighbour number; it is the floor the difference forms remove
     s = glass.sums(np.full(len(glass.pos), 7.0))
     noise = rms(s["gradient_plain"]) * np.median(glass.H) / 7.0
-    assert 0.02 < noise < 0.3
+    assert 0.01 < noise < 0.05
 
 
 def test_difference_forms_ignore_an_added_constant(glass):
@@ -224,3 +223,22 @@ def test_density_sum_reproduces_swift_and_gadget4(swift_path, gadget4_path):
     # that way have a smaller sum now (176 of 1262, never a larger one); the others agree to
     # float32 (measured 86% within 1e-5)
     assert np.all(rel < 1e-5) and np.mean(np.abs(rel) < 1e-5) > 0.8
+
+
+@pytest.mark.slow
+def test_glass_errors_shrink_more_slowly():
+    """On glasses at a fixed neighbour number the disorder error does not shrink with H."""
+    from hydrotools.sph.ics import make_glass
+    from hydrotools.sph.integrate import SPHParams
+
+    H, err = [], []
+    for n in (12, 16, 24):
+        p = make_glass(n, SPHParams(dim=3, n_ngb=48.0), steps=150, seed=3)
+        field = SPHField(p.pos, p.H, p.mass, p.rho, np.ones(3))
+        f, grad = wave(field.pos)
+        err.append(rms(field.sums(f)["gradient_phi1"][:, 0, :2] - grad) / K)
+        H.append(np.median(p.H))
+    order = np.diff(np.log(err)) / np.diff(np.log(H))
+    # smoothing error c (kH)^2 plus a disorder floor: the local order falls from about 1.5
+    # towards 1 and below as the floor takes over (measured 1.49, 1.09)
+    assert np.all((order > 0.7) & (order < 1.9)) and order[1] < order[0], order
