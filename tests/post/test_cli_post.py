@@ -179,3 +179,14 @@ def test_refuses_to_overwrite_and_bad_input(gadget4_path, tmp_path):
         del f["Parameters"].attrs["FactorEVP"]
     r = run("post", "sfr", bad, "--snapshot-parameters", "-o", tmp_path / "z.nc")
     assert r.exit_code == 2 and "nou.hdf5: Parameters has no FactorEVP" in r.output
+
+
+def test_progress_bar_for_large_snapshots(gadget4_path, tmp_path, monkeypatch):
+    import importlib
+
+    post_cli = importlib.import_module("hydrotools.cli.post")  # the module, not the group
+    monkeypatch.setattr(post_cli, "LARGE", 100)  # the GADGET-4 box counts as large now
+    r = run("post", "cooling", gadget4_path, "-o", tmp_path / "c.nc", "--json")
+    assert r.exit_code == 0
+    assert json.loads(r.stdout)["particles"] == 1262  # the bar stays off stdout
+    assert r.stderr.startswith("cooling")  # the bar (its label only, off a terminal)
