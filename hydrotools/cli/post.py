@@ -19,12 +19,43 @@ import numpy as np
 from hydrotools.cli.common import command_line, config_options, load
 from hydrotools.config import describe
 from hydrotools.io import check_output, open_dataset, write_dataset
-from hydrotools.io.snapshots import PARTICLE_TYPES, Snapshot, open_snapshot
+from hydrotools.io.snapshots import PARTICLE_TYPES, UNIT_KEYS, Snapshot, open_snapshot
 
 #: Show a progress bar from this many particles on.
 LARGE = 200_000
 
-SNAP = click.argument("snapshot", type=click.Path(path_type=Path))
+SNAP_ARG = click.argument("snapshot", type=click.Path(path_type=Path))
+UNITS_OPT = click.option(
+    "--units",
+    "units_text",
+    default=None,
+    metavar="L,M,V",
+    help="The file's unit system in cgs (length, mass, velocity), for files that do not "
+    "store it (GADGET-2); e.g. 3.085678e21,1.989e43,1e5.",
+)
+
+
+def SNAP(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The SNAPSHOT argument and --units."""
+    return SNAP_ARG(UNITS_OPT(func))
+
+
+def _open(snapshot: Path, units_text: str | None) -> Snapshot:
+    """Open SNAPSHOT, with the --units unit system if given."""
+    units = None
+    if units_text is not None:
+        try:
+            values = [float(v) for v in units_text.split(",")]
+        except ValueError:
+            values = []
+        if len(values) != 3:
+            raise click.BadParameter(
+                f"--units needs three comma-separated numbers L,M,V, got {units_text!r}"
+            )
+        units = dict(zip(UNIT_KEYS, values, strict=True))
+    return open_snapshot(snapshot, units)
+
+
 TYPE = click.option(
     "--type",
     "ptype",
@@ -77,7 +108,7 @@ def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
         raise click.BadParameter(f"expected three comma-separated numbers, got {text!r}") from None
     if values.size != 3:
         raise click.BadParameter(f"{name} needs three comma-separated numbers, got {text!r}")
-    return values * snap.units["UnitLength_in_cm"]
+    return values * snap.length_unit_cm
 
 
 def _parameters(snapshot: Path, **kw: Any) -> dict[str, Any]:
@@ -95,9 +126,9 @@ def post() -> None:
 @post.command("info")
 @SNAP
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def info_cmd(snapshot, as_json):
+def info_cmd(snapshot, units_text, as_json):
     """What SNAPSHOT holds: code, particle counts, units, time/redshift, fields and units."""
-    snap = open_snapshot(snapshot)
+    snap = _open(snapshot, units_text)
     summary = {
         "files": [str(f) for f in snap.files],
         "code": snap.code,
@@ -174,7 +205,9 @@ def info_cmd(snapshot, as_json):
     help="Slice at this coordinate along --axis (snapshot length unit) instead of projecting.",
 )
 @_outputs
-def map_cmd(snapshot, ptype, axis, npix, width, center, fields, slice_at, output, png, force):
+def map_cmd(
+    snapshot, units_text, ptype, axis, npix, width, center, fields, slice_at, output, png, force
+):
     """Project (column density, mass-weighted means) or slice SNAPSHOT onto a square grid."""
     from hydrotools.plotting import plot_post_map
     from hydrotools.post.maps import sph_map
@@ -182,9 +215,9 @@ def map_cmd(snapshot, ptype, axis, npix, width, center, fields, slice_at, output
     check_output(output, force)
     if png is not None:
         check_output(png, force)
-    snap = open_snapshot(snapshot)
+    snap = _open(snapshot, units_text)
     gas = snap.particles(ptype, ["Coordinates", "Masses", "SmoothingLength", *fields])
-    L = snap.units["UnitLength_in_cm"]
+    L = snap.length_unit_cm
     with _progress(gas.sizes["particle"], "map") as bar:
         ds = sph_map(
             gas,
@@ -250,7 +283,19 @@ def map_cmd(snapshot, ptype, axis, npix, width, center, fields, slice_at, output
 )
 @_outputs
 def profile_cmd(
-    snapshot, ptype, fields, bins, r_max, log_bins, center, cylinder, height, output, png, force
+    snapshot,
+    units_text,
+    ptype,
+    fields,
+    bins,
+    r_max,
+    log_bins,
+    center,
+    cylinder,
+    height,
+    output,
+    png,
+    force,
 ):
     """Mass-weighted radial or cylindrical profile of SNAPSHOT's particles."""
     from hydrotools.plotting import plot_post_profile
@@ -259,9 +304,9 @@ def profile_cmd(
     check_output(output, force)
     if png is not None:
         check_output(png, force)
-    snap = open_snapshot(snapshot)
+    snap = _open(snapshot, units_text)
     ds_in = snap.particles(ptype, ["Coordinates", "Masses", *fields])
-    L = snap.units["UnitLength_in_cm"]
+    L = snap.length_unit_cm
     with _progress(ds_in.sizes["particle"], "profile") as bar:
         ds = profile(
             ds_in,
@@ -328,7 +373,7 @@ def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
 @REDSHIFT
 @X_OPT
 @_outputs
-def phase_cmd(snapshot, bins, uvb, redshift, X, output, png, force):
+def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     """Mass-weighted rho-T phase diagram of SNAPSHOT's gas (T from u, Katz96 equilibrium mu)."""
     from hydrotools.plotting import plot_post_phase
     from hydrotools.post.physics import cooling_per_particle
@@ -337,7 +382,7 @@ def phase_cmd(snapshot, bins, uvb, redshift, X, output, png, force):
     check_output(output, force)
     if png is not None:
         check_output(png, force)
-    snap = open_snapshot(snapshot)
+    snap = _open(snapshot, units_text)
     gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
     model = _cooling_model(snap, uvb, redshift, X)
     with _progress(gas.sizes["particle"], "temperatures") as bar:
@@ -378,13 +423,13 @@ def phase_cmd(snapshot, bins, uvb, redshift, X, output, png, force):
 )
 @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
-def cooling_cmd(snapshot, uvb, redshift, X, table_path, output, force, as_json):
+def cooling_cmd(snapshot, units_text, uvb, redshift, X, table_path, output, force, as_json):
     """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
     from hydrotools.cooling.tables import CoolingTableLookup
     from hydrotools.post.physics import cooling_per_particle
 
     check_output(output, force)
-    snap = open_snapshot(snapshot)
+    snap = _open(snapshot, units_text)
     model = _cooling_model(snap, uvb, redshift, X)
     table = None
     if table_path is not None:
@@ -468,7 +513,9 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
 )
 @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the totals as JSON.")
-def sfr_cmd(snapshot, config_path, overrides, snapshot_parameters, output, force, as_json):
+def sfr_cmd(
+    snapshot, units_text, config_path, overrides, snapshot_parameters, output, force, as_json
+):
     """SH03 cold fraction, effective pressure and SFR of every gas particle, and the total.
 
     The config is the `hydrotools sfr` one (configs/sh03.yaml; its uvb and redshift set the
@@ -478,7 +525,7 @@ def sfr_cmd(snapshot, config_path, overrides, snapshot_parameters, output, force
     from hydrotools.sfr.config import SFRConfig, build_model
 
     check_output(output, force)
-    snap = open_snapshot(snapshot)
+    snap = _open(snapshot, units_text)
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
     model = build_model(cfg)

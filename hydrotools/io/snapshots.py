@@ -163,6 +163,8 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
 
 # -- reading any code's snapshot lazily ------------------------------------------------------
 
+UNIT_KEYS = ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s")
+
 #: Particle types by GADGET number (SWIFT uses the same numbering).
 PARTICLE_TYPES = {0: "gas", 1: "dark matter", 2: "disk", 3: "bulge", 4: "stars", 5: "black holes"}
 
@@ -279,7 +281,12 @@ class Snapshot:
     counts : dict of int to int
         Particles of each type present (type -> total over all files).
     kernel : str
-        SPH kernel the code used (``"cubic"`` or ``"wendland_c2"``; ``"cubic"`` when unknown).
+        SPH kernel the code used (``"cubic"``, ``"wendland_c2"``, or another code's name such
+        as ``"wendland_c4"`` that hydrotools' estimates and maps refuse); GADGET files that do
+        not say are taken to use GADGET's cubic spline.
+    length_unit_cm : float
+        Physical cm per length unit of the file (UnitLength_in_cm x a / h for comoving runs):
+        what box, positions and command-line lengths are multiplied by.
     kernel_gamma : float
         Factor from the stored smoothing length to the kernel support radius H (SWIFT: its
         kernel gamma; 1 for GADGET and hydrotools files, which store H).
@@ -300,6 +307,7 @@ class Snapshot:
     kernel: str
     kernel_gamma: float
     parameters: dict[str, Any]
+    length_unit_cm: float
     _layout: dict[int, list[tuple[Path, int]]] = dataclasses.field(repr=False)
     _comoving: bool = dataclasses.field(repr=False, default=False)
     _scale: tuple[float, float] = dataclasses.field(repr=False, default=(1.0, 1.0))
@@ -307,7 +315,7 @@ class Snapshot:
     def fields(self, ptype: int) -> list[str]:
         """Dataset names (normalised to GADGET-4's) of particle type ``ptype``."""
         self._check_type(ptype)
-        path, _ = self._layout[ptype][0]
+        path = next(fp for fp, n in self._layout[ptype] if n > 0)
         with h5py.File(path, "r") as f:
             names = [SWIFT_NAMES.get(k, k) for k in f[f"PartType{ptype}"]]
         if "Masses" not in names:
@@ -562,7 +570,13 @@ def _code_of(f: h5py.File) -> str:
     return "GADGET"
 
 
-def _file_units(path: Path, f: h5py.File) -> dict[str, float]:
+def _file_units(path: Path, f: h5py.File, given: dict[str, float] | None) -> dict[str, float]:
+    if given is not None:
+        units = {k: float(given[k]) for k in UNIT_KEYS}
+        for key in UNIT_KEYS:
+            if not (np.isfinite(units[key]) and units[key] > 0):
+                raise InputError(f"given {key} = {units[key]!r} is not finite and > 0")
+        return units
     units = {}
     swift = {
         "UnitLength_in_cm": "Unit length in cgs (U_L)",
@@ -586,7 +600,8 @@ def _file_units(path: Path, f: h5py.File) -> dict[str, float]:
     for key in ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s"):
         if key not in units:
             raise InputError(
-                f"{path}: unknown units: no {key} in Parameters or Header, nor a SWIFT Units group"
+                f"{path}: unknown units: no {key} in Parameters or Header, nor a SWIFT Units "
+                "group (GADGET-2 files do not store them: give the unit system, --units L,M,V)"
             )
         if not (np.isfinite(units[key]) and units[key] > 0):
             raise InputError(f"{path}: {key} = {units[key]!r} is not finite and > 0")
@@ -603,18 +618,30 @@ def _kernel_of(code: str, f: h5py.File, parameters: dict[str, Any]) -> tuple[str
             )
         name = hs.get("Kernel function", b"")
         name = name.decode() if isinstance(name, bytes) else str(name)
-        kernel = "wendland_c2" if "Wendland C2" in name else "cubic"
+        # SWIFT's names: "Cubic spline (M4)", "Quartic spline (M5)", "Wendland C2", ...
+        kernel = name.split(" (")[0].lower().replace(" ", "_").replace("_spline", "")
         return kernel, float(_scalar(hs["Kernel gamma"]))
     if code == "hydrotools":
         return str(parameters.get("kernel", "cubic")), 1.0
     config = f["Config"].attrs if "Config" in f else {}
-    return ("wendland_c2" if "WENDLAND_C2_KERNEL" in config else "cubic"), 1.0
+    for order in ("C2", "C4", "C6"):  # GADGET-4's kernel options (the cubic spline otherwise)
+        if f"WENDLAND_{order}_KERNEL" in config:
+            return f"wendland_{order.lower()}", 1.0
+    return "cubic", 1.0
 
 
-def open_snapshot(path: str | Path) -> Snapshot:
+def open_snapshot(path: str | Path, units: dict[str, float] | None = None) -> Snapshot:
     """Open a snapshot of hydrotools, GADGET-2/4 (HDF5) or SWIFT, single- or multi-file.
 
     Reads the headers only; :meth:`Snapshot.particles` gives lazy datasets.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file, any file ``BASE.K.hdf5`` of a multi-file snapshot, or ``BASE``.
+    units : dict, optional
+        ``UnitLength_in_cm``, ``UnitMass_in_g``, ``UnitVelocity_in_cm_per_s`` of the file,
+        for files that do not store them (GADGET-2); overrides the file's own.
 
     Raises
     ------
@@ -631,7 +658,7 @@ def open_snapshot(path: str | Path) -> Snapshot:
         h = f["Header"].attrs
         code = _code_of(f)
         total = _counts(first, h, "NumPart_Total")
-        units = _file_units(first, f)
+        units = _file_units(first, f, units)
         parameters: dict[str, Any] = {}
         comoving = False
         if "Parameters" in f:
@@ -660,6 +687,8 @@ def open_snapshot(path: str | Path) -> Snapshot:
         if code == "hydrotools":
             pa = f["Parameters"].attrs
             periodic = bool(int(_scalar(pa.get("Periodic", 1))))
+        if code == "GADGET-4" and "Config" in f:
+            periodic = "PERIODIC" in f["Config"].attrs
         dim = int(_scalar(h.get("Dimension", 3)))
         a = 1.0
         if comoving:  # lengths to physical: x a / h (SWIFT stores the scale factor)
@@ -698,6 +727,7 @@ def open_snapshot(path: str | Path) -> Snapshot:
         time=time,
         redshift=redshift,
         box=box * length,
+        length_unit_cm=length,
         periodic=periodic,
         dim=dim,
         units=units,

@@ -149,7 +149,7 @@ class SPHField:
     rho : numpy.ndarray, shape (N,)
         Densities [M L^-dim] (the snapshot's, or :func:`density_sum` of these particles).
     box : numpy.ndarray, shape (3,)
-        Box size [L] (origin 0); for open boxes anything enclosing the particles.
+        Periodic box size [L] (origin 0); unused for open boxes.
     periodic : bool
     dim : int
     kernel : str
@@ -178,16 +178,12 @@ class SPHField:
         if self.periodic and np.max(self.H) >= 0.5 * np.min(self.box[: self.dim]):
             raise InputError("a kernel support radius reaches half the periodic box")
         object.__setattr__(self, "pos", np.ascontiguousarray(self.pos, dtype=np.float64))
-        lo = np.zeros(3)
-        if not self.periodic:
-            lo = np.minimum(self.pos.min(axis=0), 0.0)
+        lo, length = np.zeros(3), np.asarray(self.box, dtype=np.float64)
+        if not self.periodic:  # cells over the particles' bounding box
+            lo = self.pos.min(axis=0)
+            length = np.maximum(self.pos.max(axis=0) - lo, 0.0) * (1 + 1e-12) + 1e-300
         grid = CellGrid(
-            self.pos,
-            self.dim,
-            lo,
-            np.asarray(self.box, dtype=np.float64) - lo,
-            self.periodic,
-            float(np.percentile(self.H, 99)),
+            self.pos, self.dim, lo, length, self.periodic, float(np.percentile(self.H, 99))
         )
         object.__setattr__(self, "_grid", grid)
 

@@ -246,6 +246,11 @@ def sph_map(
     whole = periodic and np.isclose(width, box[au]) and np.isclose(width, box[av])
     period_u, period_v = (box[au], box[av]) if whole else (0.0, 0.0)
     kernel = gas.attrs.get("kernel", "cubic")
+    if kernel not in KERNELS:
+        raise InputError(
+            f"{gas.attrs.get('source', 'snapshot')}: the code used the {kernel} kernel; "
+            f"maps know {', '.join(KERNELS)}"
+        )
     table = projected_kernel_table(kernel)
     maps = np.zeros((len(fields) + 1, npix, npix))
     done = 0
@@ -257,6 +262,11 @@ def sph_map(
         if whole:  # wrap into the map's periodic frame
             u = u0 + (u - u0) % box[au]
             v = v0 + (v - v0) % box[av]
+        elif periodic:  # the image nearest the map centre (a map across the box edge)
+            u = center[au] + (u - center[au] + box[au] / 2) % box[au] - box[au] / 2
+            v = center[av] + (v - center[av] + box[av] / 2) % box[av] - box[av] / 2
+        if periodic and slice_at is not None:  # nearest image across the slice plane
+            w = slice_at + (w - slice_at + box[axis] / 2) % box[axis] - box[axis] / 2
         deposit(
             np.ascontiguousarray(u),
             np.ascontiguousarray(v),

@@ -32,7 +32,25 @@ _SPECIES_LONG = {
 
 
 def _where(gas: xr.Dataset, ids: np.ndarray, exc: InputError) -> InputError:
-    return InputError(f"{gas.attrs.get('source', 'snapshot')}: {exc} (particles {ids[:3]}...)")
+    """``exc`` with the file and the chunk of particles it arose in."""
+    return InputError(
+        f"{gas.attrs.get('source', 'snapshot')}: {exc} (among the particles with IDs "
+        f"{ids.min()} to {ids.max()})"
+    )
+
+
+def _check_positive(gas: xr.Dataset, part: dict[str, np.ndarray], names: list[str]) -> None:
+    """Name the file, field and first particle whose value is not finite and > 0."""
+    for name in names:
+        bad = ~(np.isfinite(part[name]) & (part[name] > 0))
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            value = float(part[name][k])
+            raise InputError(
+                f"{gas.attrs.get('source', 'snapshot')}: PartType0/{name} = {value!r} "
+                f"{gas[name].attrs['units']} at ParticleID {part['ParticleIDs'][k]} "
+                "(must be finite and > 0)"
+            )
 
 
 def cooling_per_particle(
@@ -71,6 +89,7 @@ def cooling_per_particle(
     parts: dict[str, list[np.ndarray]] = {}
     done = 0
     for part in chunks(gas, need, chunk_size):
+        _check_positive(gas, part, ["Density", "InternalEnergy"])
         rho, u, ids = part["Density"], part["InternalEnergy"], part["ParticleIDs"]
         nH = X * rho / M_PROTON
         try:
@@ -150,6 +169,7 @@ def sfr_per_particle(
     parts: dict[str, list[np.ndarray]] = {}
     done = 0
     for part in chunks(gas, names, chunk_size):
+        _check_positive(gas, part, ["Density", "Masses"])
         try:
             res = model.evaluate(part["Density"])
         except InputError as exc:

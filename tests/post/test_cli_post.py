@@ -190,3 +190,37 @@ def test_progress_bar_for_large_snapshots(gadget4_path, tmp_path, monkeypatch):
     assert r.exit_code == 0
     assert json.loads(r.stdout)["particles"] == 1262  # the bar stays off stdout
     assert r.stderr.startswith("cooling")  # the bar (its label only, off a terminal)
+
+
+def test_gadget2_file_needs_units(gadget4_path, tmp_path):
+    """A GADGET-2-style file (no unit attributes anywhere): refused, then read with --units."""
+    g2 = tmp_path / "g2.hdf5"
+    with h5py.File(gadget4_path) as src, h5py.File(g2, "w") as dst:
+        src.copy("Header", dst)
+        for key in ("Git_commit", "Git_date"):
+            del dst["Header"].attrs[key]
+        for t in (0, 4):
+            grp = dst.create_group(f"PartType{t}")
+            for name, ds in src[f"PartType{t}"].items():
+                grp.create_dataset(name, data=ds[...])  # no attributes
+    r = run("post", "info", g2)
+    assert r.exit_code == 2 and "g2.hdf5: unknown units" in r.output and "--units" in r.output
+    units = "3.085678e21,1.989e43,1e5"
+    r = run("post", "info", g2, "--units", units, "--json")
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.output)
+    assert (
+        info["code"] == "GADGET"
+        and info["particles"]["PartType0"]["fields"]["Density"] == "g cm^-3"
+    )
+    r4 = run("post", "map", gadget4_path, "-o", tmp_path / "a.nc", "--npix", 8)
+    r2 = run("post", "map", g2, "--units", units, "-o", tmp_path / "b.nc", "--npix", 8)
+    assert r4.exit_code == r2.exit_code == 0
+    # the same map from GADGET's table of dimensions as from GADGET-4's to_cgs attributes
+    np.testing.assert_allclose(
+        open_dataset(tmp_path / "b.nc")["column_density"].values,
+        open_dataset(tmp_path / "a.nc")["column_density"].values,
+        rtol=1e-12,
+    )
+    r = run("post", "info", g2, "--units", "1,2")
+    assert r.exit_code == 2 and "--units needs three" in r.output

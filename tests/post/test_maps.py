@@ -53,6 +53,9 @@ def test_uniform_box_projects_to_rho_L(tmp_path):
     # a slice is the density sum at off-lattice points: 1 to the lattice-sum error (< 0.5%)
     np.testing.assert_allclose(s["density"].values, 1.0, rtol=5e-3)
     assert s["density"].attrs["units"] == "g cm^-3"
+    # on the box face the kernels reach across the periodic boundary (half would be lost)
+    edge = sph_map(gas, npix=20, slice_at=0.0)
+    np.testing.assert_allclose(edge["density"].values, 1.0, rtol=5e-3)
 
 
 def test_unresolved_particles_keep_their_mass(tmp_path):
@@ -75,6 +78,11 @@ def test_map_of_a_sub_region_and_axis(gadget4_path):
         part["column_density"].values, whole["column_density"].values[16:48, 16:48], rtol=1e-10
     )
     assert whole.attrs["axis"] == "x" and whole["x"].attrs["long_name"] == "y"
+    # a map centred on the box corner sees the particles' periodic images: the whole map's
+    # four corner quarters, put together
+    corner = sph_map(gas, npix=32, axis=0, width=snap.box[0] / 2, center=np.zeros(3))
+    rolled = np.roll(whole["column_density"].values, 16, axis=(0, 1))[:32, :32]
+    np.testing.assert_allclose(corner["column_density"].values, rolled, rtol=1e-10)
 
 
 def test_spherical_and_cylindrical_profiles(tmp_path):

@@ -72,10 +72,15 @@ def test_cooling_from_a_table(tmp_path, model):
 
 def test_cooling_names_the_file_for_unusable_particles(tmp_path, model):
     path = lattice_snapshot(tmp_path / "hot.hdf5", n=4, u=1e30)  # T far above the table
-    with pytest.raises(
-        InputError, match=r"hot\.hdf5: .*off the cooling table.*particles \[1 2 3\]"
-    ):
+    with pytest.raises(InputError, match=r"hot\.hdf5: .*off the cooling table.*IDs 1 to 64\)"):
         cooling_per_particle(open_snapshot(path).particles(0), model)
+    rho = np.ones(64)
+    rho[37] = -1.0
+    neg = lattice_snapshot(tmp_path / "neg.hdf5", n=4, extra={"Density": rho})
+    with pytest.raises(
+        InputError, match=r"neg\.hdf5: PartType0/Density = -1\.0 g cm\^-3 at ParticleID 38"
+    ):
+        cooling_per_particle(open_snapshot(neg).particles(0), model)
     gas = open_snapshot(path).particles(0, ["ParticleIDs", "Density"])
     with pytest.raises(InputError, match=r"hot\.hdf5: post cooling needs PartType0/InternalEnergy"):
         cooling_per_particle(gas, model)
