@@ -63,13 +63,13 @@ def _table_value(table, q2):
     n = table.size - 1
     x = q2 * n
     i = int(x)
-    if i >= n:
+    if i >= n:  # q >= 1: outside the support
         return 0.0
     f = x - i
-    return table[i] * (1.0 - f) + table[i + 1] * f
+    return table[i] + f * (table[i + 1] - table[i])
 
 
-@numba.njit(parallel=True, **_JIT)
+@numba.njit(parallel=True, fastmath={"contract", "arcp", "nsz"}, **_JIT)
 def deposit(
     u,
     v,
@@ -124,36 +124,40 @@ def deposit(
                 amp = weight[b]
             ci = (u[b] - u0) / pix - 0.5
             cj = (v[b] - v0) / pix - 0.5
-            reach = Hb / pix
+            reach2 = (Hb * Hb - dw2) / (pix * pix)  # squared reach in pixels on the plane
+            scale = pix * pix / (Hb * Hb)  # pixel^2 -> q^2
+            dw2_H2 = dw2 / (Hb * Hb)
+            reach = np.sqrt(reach2)
             i_lo = int(np.ceil(ci - reach))
             i_hi = int(np.floor(ci + reach))
-            j_lo = int(np.ceil(cj - reach))
-            j_hi = int(np.floor(cj + reach))
             if period_u <= 0.0:
                 i_lo, i_hi = max(i_lo, 0), min(i_hi, nu - 1)
-            if period_v <= 0.0:
-                j_lo, j_hi = max(j_lo, 0), min(j_hi, nv - 1)
-            inv_H2 = 1.0 / (Hb * Hb)
             hit = False
             for i in range(i_lo, i_hi + 1):
-                du = (i - ci) * pix
+                di2 = (i - ci) * (i - ci)
+                if di2 >= reach2:
+                    continue
+                half = np.sqrt(reach2 - di2)  # the row's chord of the kernel circle
+                j_lo = int(np.ceil(cj - half))
+                j_hi = int(np.floor(cj + half))
+                if period_v <= 0.0:
+                    j_lo, j_hi = max(j_lo, 0), min(j_hi, nv - 1)
                 ii = i % nu if period_u > 0.0 else i
+                if j_hi < j_lo:
+                    continue
+                hit = True
+                row = out[0, ii]
                 for j in range(j_lo, j_hi + 1):
-                    dv = (j - cj) * pix
-                    R2 = du * du + dv * dv
+                    dj = j - cj
+                    q2 = (di2 + dj * dj) * scale  # (R / H)^2 on the plane
                     if project:
-                        q2 = R2 * inv_H2
-                        if q2 >= 1.0:
-                            continue
                         kval = amp * _table_value(table, q2)
                     else:
-                        r2 = R2 + dw2
-                        if r2 >= Hb * Hb:
-                            continue
-                        kval = amp * kernel_values(kernel, 3, np.sqrt(r2), Hb)[0]
-                    jj = j % nv if period_v > 0.0 else j
-                    hit = True
-                    out[0, ii, jj] += kval
+                        kval = amp * kernel_values(kernel, 3, Hb * np.sqrt(q2 + dw2_H2), Hb)[0]
+                    jj = j
+                    if jj < 0 or jj >= nv:
+                        jj %= nv
+                    row[jj] += kval
                     for k in range(n_val):
                         out[1 + k, ii, jj] += kval * values[b, k]
             if not hit and project:
