@@ -67,7 +67,17 @@ def sph_sums(
     grad_rho,
     lap,
 ):
-    """Every SPH sum of the module docstring at the targets ``tx`` (M, 3), in parallel.
+    """The seed's SPH sums at the targets ``tx`` (M, 3), in parallel over targets.
+
+    With V_b = m_b / rho_b and nabla_a W_ab = (dW/dr)(r_ab) (r_a - r_b) / r_ab:
+
+    * interp_a = sum_b V_b f_b W_ab and dens_a = sum_b m_b W_ab (seed, "Discretization");
+    * grad_plain_a = sum_b V_b f_b nabla_a W_ab (seed, "Derivatives", first formula);
+    * grad_one_a = sum_b V_b (f_b - f_a) nabla_a W_ab and
+      grad_rho_a = 1/rho_a sum_b m_b (f_b - f_a) nabla_a W_ab (seed, "Derivatives", Phi = 1 and
+      Phi = rho);
+    * lap_a = 2 sum_b V_b (f_a - f_b) (dW/dr)_ab / r_ab (seed, "Second order derivatives";
+      Brookshaw 1985, Proc. ASA 6, 207, eq. 8 form).
 
     Parameters
     ----------

@@ -92,6 +92,10 @@ def deposit(
 ):
     """Add every particle's kernel to pixel maps (in parallel over particle chunks).
 
+    The seed's density sum rho(r) = sum_b m_b W(r - r_b, H_b) ("Discretization"), at pixel
+    centres on a plane (slice) or integrated along the line of sight (projection: the column
+    sum_b m_b F(R_b / H_b) / H_b^2, module docstring); mass-weighted means add m_b q_b.
+
     Projection (``slice_at`` NaN): pixel (i, j) at (u0 + (i + 1/2) pix, v0 + (j + 1/2) pix)
     receives weight_b F(R^2 / H_b^2) / H_b^2 (``table``: :func:`projected_kernel_table`), R
     the pixel-particle distance in the (u, v) plane. Slice (``slice_at`` = w0): weight_b
