@@ -77,7 +77,7 @@ def sph_sums(
       grad_rho_a = 1/rho_a sum_b m_b (f_b - f_a) nabla_a W_ab (seed, "Derivatives", Phi = 1 and
       Phi = rho);
     * lap_a = 2 sum_b V_b (f_a - f_b) (dW/dr)_ab / r_ab (seed, "Second order derivatives";
-      Brookshaw 1985, Proc. ASA 6, 207, eq. 8 form).
+      Brookshaw 1985, Proc. Astron. Soc. Aust. 6, 207).
 
     Parameters
     ----------

@@ -224,3 +224,24 @@ def test_gadget2_file_needs_units(gadget4_path, tmp_path):
     )
     r = run("post", "info", g2, "--units", "1,2")
     assert r.exit_code == 2 and "--units needs three" in r.output
+
+
+def test_cooling_from_a_table_file(gadget4_path, tmp_path):
+    grid = [
+        "--set", "table.grid.nH_step_dex=0.5", "--set", "table.grid.T_step_dex=0.02",
+        "--set", "table.grid.nH_min=1e-2", "--set", "table.grid.nH_max=1e1",
+        "--set", "table.grid.T_min=1e3", "--set", "table.grid.T_max=1e6",
+    ]  # fmt: skip
+    r = run(
+        "cooling", "table", "--uvb", "treecool", "--redshift", "0", *grid, "-o", tmp_path / "t.nc"
+    )
+    assert r.exit_code == 0, r.output
+    for name, extra in (("direct.nc", ()), ("table.nc", ("--table", tmp_path / "t.nc"))):
+        r = run("post", "cooling", gadget4_path, "--uvb", "treecool", *extra, "-o", tmp_path / name)
+        assert r.exit_code == 0, r.output
+    direct, table = open_dataset(tmp_path / "direct.nc"), open_dataset(tmp_path / "table.nc")
+    assert table.attrs["net_cooling_from"] == "table"
+    # log-bilinear lookup: 0.5% on a 0.01 dex T grid (CoolingTableLookup), so ~2% on this 0.02
+    # dex one (second order in the step); measured 7.4e-4
+    np.testing.assert_allclose(table["net_cooling"].values, direct["net_cooling"].values, rtol=0.02)
+    np.testing.assert_array_equal(table["T"].values, direct["T"].values)
