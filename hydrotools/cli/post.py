@@ -19,7 +19,13 @@ import numpy as np
 from hydrotools.cli.common import command_line, config_options, load
 from hydrotools.config import describe
 from hydrotools.io import check_output, open_dataset, write_dataset
-from hydrotools.io.snapshots import PARTICLE_TYPES, UNIT_KEYS, Snapshot, open_snapshot
+from hydrotools.io.snapshots import (
+    PARTICLE_TYPES,
+    UNIT_KEYS,
+    Snapshot,
+    add_to_copy,
+    open_snapshot,
+)
 
 #: Show a progress bar from this many particles on.
 LARGE = 200_000
@@ -359,6 +365,15 @@ X_OPT = click.option(
 )
 
 
+INTO_COPY = click.option(
+    "--into-copy",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write a copy of SNAPSHOT (single file) with the per-particle results added "
+    "to its PartType0 (cgs, with units and long_name attributes).",
+)
+
+
 def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
     from hydrotools.cooling import CoolingModel, uvb_from_name
 
@@ -423,12 +438,17 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
 )
 @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
-def cooling_cmd(snapshot, units_text, uvb, redshift, X, table_path, output, force, as_json):
+@INTO_COPY
+def cooling_cmd(
+    snapshot, units_text, uvb, redshift, X, table_path, output, force, as_json, into_copy
+):
     """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
     from hydrotools.cooling.tables import CoolingTableLookup
     from hydrotools.post.physics import cooling_per_particle
 
     check_output(output, force)
+    if into_copy is not None:
+        check_output(into_copy, force)
     snap = _open(snapshot, units_text)
     model = _cooling_model(snap, uvb, redshift, X)
     table = None
@@ -456,6 +476,9 @@ def cooling_cmd(snapshot, units_text, uvb, redshift, X, table_path, output, forc
         table=None if table_path is None else str(table_path),
     )
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
+    if into_copy is not None:
+        add_to_copy(snap, ds, into_copy, force)
+        click.echo(f"wrote {into_copy}", err=as_json)
     if as_json:
         click.echo(json.dumps(figures, indent=2))
     else:
@@ -513,8 +536,17 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
 )
 @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the totals as JSON.")
+@INTO_COPY
 def sfr_cmd(
-    snapshot, units_text, config_path, overrides, snapshot_parameters, output, force, as_json
+    snapshot,
+    units_text,
+    config_path,
+    overrides,
+    snapshot_parameters,
+    output,
+    force,
+    as_json,
+    into_copy,
 ):
     """SH03 cold fraction, effective pressure and SFR of every gas particle, and the total.
 
@@ -525,6 +557,8 @@ def sfr_cmd(
     from hydrotools.sfr.config import SFRConfig, build_model
 
     check_output(output, force)
+    if into_copy is not None:
+        check_output(into_copy, force)
     snap = _open(snapshot, units_text)
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
@@ -564,6 +598,9 @@ def sfr_cmd(
         command=command_line(),
         force=force,
     )
+    if into_copy is not None:
+        add_to_copy(snap, ds.drop_vars("sfr_snapshot", errors="ignore"), into_copy, force)
+        click.echo(f"wrote {into_copy}", err=as_json)
     if as_json:
         click.echo(json.dumps(figures, indent=2))
     else:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import re
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -349,7 +350,8 @@ class Snapshot:
         -------
         xarray.Dataset
             One variable per field, dims ``(particle,)`` or ``(particle, axis)``, values in
-            cgs (physical, h removed) with ``units`` and ``long_name``; ``SmoothingLength`` is
+            cgs (physical, h removed; fields written by :func:`add_to_copy` keep their stated
+            units) with ``units`` and ``long_name``; ``SmoothingLength`` is
             the kernel support radius H whatever the code stored. ``attrs`` hold the
             snapshot's code, time, redshift, box, kernel and the fields left out for lack of
             units (``fields_without_units``).
@@ -448,6 +450,9 @@ class Snapshot:
         L = self.units["UnitLength_in_cm"]
         M = self.units["UnitMass_in_g"]
         V = self.units["UnitVelocity_in_cm_per_s"]
+        if "written_by" in attrs and "units" in attrs:  # added by hydrotools (add_to_copy)
+            unit = attrs["units"]
+            return (unit.decode() if isinstance(unit, bytes) else str(unit)), 1.0
         if "U_L exponent" in attrs:  # SWIFT
             exps = {}
             for base, key in zip(_CGS_BASE, ("U_M", "U_L", "U_t", "U_T", "U_I"), strict=True):
@@ -739,3 +744,44 @@ def open_snapshot(path: str | Path, units: dict[str, float] | None = None) -> Sn
         _comoving=comoving,
         _scale=(a, hubble),
     )
+
+
+def add_to_copy(snap: Snapshot, ds: xr.Dataset, path: str | Path, force: bool = False) -> Path:
+    """Write a copy of a single-file snapshot with ``ds``'s per-particle variables added.
+
+    Each variable of ``ds`` (over ``particle``, in the snapshot's PartType0 order, which its
+    ``ParticleIDs`` must confirm) becomes ``PartType0/<name>``, values as they are (cgs) with
+    ``units`` and ``long_name`` attributes. Written atomically; the original is untouched.
+
+    Raises
+    ------
+    InputError
+        For multi-file snapshots, a name the snapshot already has, or particles out of order.
+    """
+    from hydrotools.io.datasets import check_output
+
+    path = check_output(path, force)
+    if len(snap.files) > 1:
+        raise InputError(
+            f"{snap.path}: adding fields to a copy needs a single-file snapshot "
+            f"(this one has {len(snap.files)} files); write the netCDF output instead"
+        )
+    with h5py.File(snap.files[0], "r") as f:
+        group = f["PartType0"]
+        clash = [n for n in ds.data_vars if n != "ParticleIDs" and _stored_name(group, n)]
+        if clash:
+            raise InputError(f"{snap.path}: PartType0 already has {', '.join(clash)}")
+        ids = _stored_name(group, "ParticleIDs")
+        if ids is None or not np.array_equal(group[ids][...], ds["ParticleIDs"].values):
+            raise InputError(f"{snap.path}: the particles are not in the snapshot's order")
+    with atomic_path(path) as tmp:
+        shutil.copyfile(snap.files[0], tmp)
+        with h5py.File(tmp, "a") as f:
+            for name, var in ds.data_vars.items():
+                if name == "ParticleIDs":
+                    continue
+                out = f["PartType0"].create_dataset(name, data=var.values)
+                out.attrs["units"] = var.attrs["units"]
+                out.attrs["long_name"] = var.attrs["long_name"]
+                out.attrs["written_by"] = f"hydrotools {__version__}"
+    return path

@@ -245,3 +245,25 @@ def test_cooling_from_a_table_file(gadget4_path, tmp_path):
     # dex one (second order in the step); measured 7.4e-4
     np.testing.assert_allclose(table["net_cooling"].values, direct["net_cooling"].values, rtol=0.02)
     np.testing.assert_array_equal(table["T"].values, direct["T"].values)
+
+
+def test_results_added_to_a_copy_of_the_snapshot(gadget4_path, tmp_path):
+    copy = tmp_path / "with_sfr.hdf5"
+    r = run("post", "sfr", gadget4_path, "--snapshot-parameters", "--set", "uvb=treecool",
+            "-o", tmp_path / "s.nc", "--into-copy", copy)  # fmt: skip
+    assert r.exit_code == 0, r.output
+    ds = open_dataset(tmp_path / "s.nc")
+    with h5py.File(copy) as f, h5py.File(gadget4_path) as g:
+        assert set(g["PartType0"]) < set(f["PartType0"])  # everything kept, fields added
+        np.testing.assert_array_equal(f["PartType0/sfr"][:], ds["sfr"].values)
+        assert f["PartType0/sfr"].attrs["units"] == "Msun yr^-1"
+        assert "sfr_snapshot" not in f["PartType0"]
+    # the copy is itself a snapshot the readers open, with units on the new field
+    r = run("post", "info", copy, "--json")
+    assert r.exit_code == 0
+    assert json.loads(r.output)["particles"]["PartType0"]["fields"]["sfr"] == "Msun yr^-1"
+    # a second copy must not overwrite, and the fields must not clash
+    r = run("post", "sfr", gadget4_path, "-o", tmp_path / "t.nc", "--into-copy", copy)
+    assert r.exit_code == 2 and "--force" in r.output
+    r = run("post", "sfr", copy, "-o", tmp_path / "u.nc", "--into-copy", tmp_path / "again.hdf5")
+    assert r.exit_code == 2 and "PartType0 already has" in r.output
