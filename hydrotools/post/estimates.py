@@ -97,11 +97,14 @@ def sph_sums(
         xa = tx[a]
         radius = H_search if scatter else tH[a]
         cells = neighbour_cells(xa, radius, lo, cell_len, ncell, periodic)
-        s_int = np.zeros(K)
-        s_plain = np.zeros((K, 3))
-        s_one = np.zeros((K, 3))
-        s_rho = np.zeros((K, 3))
-        s_lap = np.zeros(K)
+        # accumulate straight into this target's rows of the outputs (owned by this thread)
+        for k in range(K):
+            interp[a, k] = 0.0
+            lap[a, k] = 0.0
+            for d in range(3):
+                grad_plain[a, k, d] = 0.0
+                grad_one[a, k, d] = 0.0
+                grad_rho[a, k, d] = 0.0
         s_dens = 0.0
         for c in cells:
             for s in range(start[c], start[c + 1]):
@@ -115,33 +118,34 @@ def sph_sums(
                 vol = m[b] / rho[b]
                 s_dens += m[b] * W
                 if r > 0.0:
-                    gx, gy, gz = dWdr * dx / r, dWdr * dy / r, dWdr * dz / r
-                    lap_w = 2.0 * dWdr / r
+                    g = dWdr / r
+                    gx, gy, gz = g * dx, g * dy, g * dz
+                    lap_w = 2.0 * g
                 else:
                     gx = gy = gz = 0.0
                     lap_w = 0.0
                 for k in range(K):
                     fb = f[b, k]
                     diff = fb - f_t[a, k]
-                    s_int[k] += vol * fb * W
-                    s_plain[k, 0] += vol * fb * gx
-                    s_plain[k, 1] += vol * fb * gy
-                    s_plain[k, 2] += vol * fb * gz
-                    s_one[k, 0] += vol * diff * gx
-                    s_one[k, 1] += vol * diff * gy
-                    s_one[k, 2] += vol * diff * gz
-                    s_rho[k, 0] += m[b] * diff * gx
-                    s_rho[k, 1] += m[b] * diff * gy
-                    s_rho[k, 2] += m[b] * diff * gz
-                    s_lap[k] -= vol * diff * lap_w
+                    vf = vol * fb
+                    vd = vol * diff
+                    md = m[b] * diff
+                    interp[a, k] += vf * W
+                    grad_plain[a, k, 0] += vf * gx
+                    grad_plain[a, k, 1] += vf * gy
+                    grad_plain[a, k, 2] += vf * gz
+                    grad_one[a, k, 0] += vd * gx
+                    grad_one[a, k, 1] += vd * gy
+                    grad_one[a, k, 2] += vd * gz
+                    grad_rho[a, k, 0] += md * gx
+                    grad_rho[a, k, 1] += md * gy
+                    grad_rho[a, k, 2] += md * gz
+                    lap[a, k] -= vd * lap_w
         dens[a] = s_dens
+        inv_rho = 1.0 / rho_t[a]
         for k in range(K):
-            interp[a, k] = s_int[k]
-            lap[a, k] = s_lap[k]
             for d in range(3):
-                grad_plain[a, k, d] = s_plain[k, d]
-                grad_one[a, k, d] = s_one[k, d]
-                grad_rho[a, k, d] = s_rho[k, d] / rho_t[a]
+                grad_rho[a, k, d] *= inv_rho
 
 
 @dataclass(frozen=True)
