@@ -189,6 +189,7 @@ def chunks(ds: xr.Dataset, names: list[str], size: int) -> Iterator[dict[str, np
 
 
 def require(ds: xr.Dataset, names: list[str], what: str) -> None:
+    """Raise InputError naming the file, particle type and fields ``what`` needs but lacks."""
     missing = [n for n in names if n not in ds]
     if missing:
         raise InputError(
