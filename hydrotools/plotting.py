@@ -203,6 +203,135 @@ def plot_sph_profiles(result: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
+def plot_box(ds: xr.Dataset, reference: xr.Dataset | None, checks: dict, path: Path) -> Path:
+    """A subgrid test box against its stand-alone model.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The box's ``diagnostics.nc``.
+    reference : xarray.Dataset or None
+        For cooling boxes, the ``cooling evolve`` parcel of the same gas (time in yr, T in K).
+    checks : dict
+        :func:`hydrotools.sph.boxes.box_checks` of ``ds`` (quoted in the title).
+    path : Path
+        PNG to write.
+    """
+    from hydrotools.constants import M_SUN, YEAR
+
+    t_unit = float(ds.attrs["UnitLength_in_cm"]) / float(ds.attrs["UnitVelocity_in_cm_per_s"])
+    t_myr = ds["time"].values * t_unit / YEAR / 1e6
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    if reference is not None:
+        ax.plot(
+            reference["time"].values / 1e6,
+            reference["T"].values,
+            "k-",
+            lw=2.5,
+            alpha=0.4,
+            label="hydrotools cooling evolve (same gas)",
+        )
+        ax.plot(t_myr, ds["mean_temperature"].values, "C0.", ms=3, label="SPH box: mean T")
+        ax.set_yscale("log")
+        ax.set_ylabel("T [K]")
+        ax.set_title(
+            f"cooling box: |dT/T| <= {checks['max_T_error_smooth']:.2%} (smooth), crossing "
+            f"times <= {checks['max_crossing_time_error']:.1e}",
+            fontsize=9,
+        )
+    else:
+        m_unit = float(ds.attrs["UnitMass_in_g"]) / M_SUN
+        ax.plot(t_myr, ds["stellar_mass"].values * m_unit, "C0-", label="star particles")
+        ax.plot(
+            t_myr,
+            ds["expected_stellar_mass"].values * m_unit,
+            "k--",
+            label="integral of the model rate",
+        )
+        title = f"star formation: {checks['stellar_mass_sigma']:+.2f} sigma"
+        if "wind_mass" in ds and float(ds["wind_mass"][-1]) > 0:
+            eta = checks["eta"]
+            ax.plot(
+                t_myr,
+                ds["wind_mass"].values * m_unit / eta,
+                "C1-",
+                label=f"wind mass / eta (eta = {eta:g})",
+            )
+            title += f"; winds / (eta M*) {checks['wind_to_star_ratio'] / eta:.3f}"
+        ax.set_ylabel("mass [Msun]")
+        ax.set_title(title, fontsize=9)
+    ax.set_xlabel("t [Myr]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_method_comparison(result: dict, path: Path) -> Path:
+    """SPH and grid side by side (:func:`hydrotools.compare.compare`).
+
+    ``sod``: density, velocity and pressure profiles of each method against the exact
+    solution. ``kh``: the mode amplitude M(t) of each method on a log axis, with the slope of
+    linear theory drawn through the grid's amplitude at the start of the fit window.
+    """
+    runs = result["results"]
+    if result["problem"] == "sod":
+        fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+        for ax, key, name in zip(
+            axes, ("rho", "v", "P"), ("density", "v_x", "pressure"), strict=True
+        ):
+            for m, r in runs.items():
+                prof = r["profile"]
+                style = "-" if m == "grid" else "."
+                ax.plot(prof["x"], prof[key], style, ms=2, lw=1, label=f"{m} ({r['resolution']})")
+            any_run = next(iter(runs.values()))
+            ax.plot(any_run["profile"]["x"], any_run["exact"][key], "k-", lw=0.8, label="exact")
+            ax.set_xlabel("x - x_interface + 0.5")
+            ax.set_ylabel(name)
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(fontsize=7)
+        fig.suptitle(
+            "Sod, t = 0.2: "
+            + "; ".join(
+                f"{m} L1(rho) = {r['L1']['rho']:.3g}, {r['seconds']:.1f} s" for m, r in runs.items()
+            ),
+            fontsize=10,
+        )
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.8))
+        sigma = result["growth_rate_linear"]
+        lo, hi = result["fit_window"]
+        for m, r in runs.items():
+            ax.semilogy(
+                r["t"],
+                r["amplitude"],
+                "-" if m == "grid" else "o-",
+                ms=3,
+                lw=1,
+                label=f"{m} ({r['resolution']}): sigma = {r['growth_rate']:.3g}",
+            )
+        ref = runs.get("grid") or next(iter(runs.values()))
+        m0 = float(np.interp(lo, ref["t"], ref["amplitude"]))
+        tt = np.linspace(lo - 0.3, hi + 0.3, 50)
+        ax.semilogy(
+            tt,
+            m0 * np.exp(sigma * (tt - lo)),
+            "k--",
+            lw=1,
+            label=f"linear theory: sigma = {sigma:.3g}",
+        )
+        ax.axvspan(lo, hi, color="0.9", zorder=0)
+        ax.set_xlabel("t")
+        ax.set_ylabel("mode amplitude M")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(
+            "Kelvin-Helmholtz (McNally et al. 2012): growth of the seeded mode", fontsize=10
+        )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def _length_unit(extent_cm: float) -> tuple[float, str]:
     """A readable length unit for axes spanning ``extent_cm``."""
     for scale, name in ((3.085678e24, "Mpc"), (3.085678e21, "kpc"), (3.085678e18, "pc")):

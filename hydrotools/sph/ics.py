@@ -108,6 +108,14 @@ def _particles(
     return _gas(pos, m, rho, P, params, vel)
 
 
+def uniform_box(n: int, params: SPHParams, rho: float, u: float) -> Particles:
+    """A uniform gas at rest on an n^3 lattice filling the periodic box of ``params``, at
+    density ``rho`` and specific energy ``u`` (internal units): the test box of the subgrid
+    physics, where the hydrodynamic forces vanish by symmetry."""
+    pos = _lattice_box(n, params)
+    return _particles(pos, rho, np.full(len(pos), (params.gamma - 1.0) * rho * u), params)
+
+
 def sedov(
     n: int,
     params: SPHParams,
@@ -180,7 +188,7 @@ def make_glass(
     velocities are damped by exp(-dt / t_damp) with t_damp = 0.1 sound-crossing times of a
     smoothing length. ``n_side^dim`` particles in the box of ``params``.
     """
-    from hydrotools.sph.integrate import compute_forces, courant_step
+    from hydrotools.sph.integrate import compute_forces, courant_step, sort_by_cell
 
     rng = np.random.default_rng(seed)
     d = params.dim
@@ -194,9 +202,37 @@ def make_glass(
         t_damp = 0.1 * float(np.median(p.H / p.c))
         p.vel = (p.vel + p.acc * dt) * np.exp(-dt / t_damp)
         p.pos[:, :d] = (p.pos[:, :d] + p.vel[:, :d] * dt) % np.asarray(params.box[:d])
+        sort_by_cell(p, params)
         compute_forces(p, params)
         if progress is not None:
             progress(k + 1)
     p.vel[:] = 0.0
     p.time = 0.0
+    return p
+
+
+def kelvin_helmholtz(
+    n: int,
+    params: SPHParams,
+    pos: np.ndarray | None = None,
+    pressure: float = 2.5,
+    perturbation: float = 0.01,
+) -> Particles:
+    """McNally et al. (2012) smooth-interface Kelvin-Helmholtz set-up in the unit periodic square.
+
+    Particles on an n^2 lattice (or at ``pos``) carry masses m_i = rho(y_i) / n^2, so that the
+    density follows the smooth profile of :func:`hydrotools.exact.kelvin_helmholtz.profiles`
+    without stretching the lattice; v_x from the same profile, v_y = perturbation sin(4 pi x),
+    uniform pressure.
+    """
+    from hydrotools.exact.kelvin_helmholtz import profiles
+
+    pos = _lattice_box(n, params) if pos is None else np.array(pos, dtype=float)
+    rho, vx = profiles(pos[:, 1])
+    vel = np.zeros((len(pos), 3))
+    vel[:, 0] = vx
+    vel[:, 1] = perturbation * np.sin(4 * np.pi * pos[:, 0])
+    p = _gas(pos, 1.0, rho, np.full(len(pos), pressure), params, vel)
+    p.mass = rho * float(np.prod(params.box[:2])) / len(pos)
+    p.H = (params.n_ngb * p.mass / (VOLUME[1] * rho)) ** 0.5
     return p

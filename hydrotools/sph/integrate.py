@@ -20,7 +20,7 @@ import numpy as np
 
 from hydrotools.errors import InputError
 from hydrotools.sph import forces as F
-from hydrotools.sph.density import cell_size_for, compute_density
+from hydrotools.sph.density import cell_size_for, compute_density, large_H
 from hydrotools.sph.kernels import CUBIC
 from hydrotools.sph.neighbours import CellGrid
 
@@ -102,11 +102,30 @@ class Particles:
     f_grad: np.ndarray = dataclasses.field(default=None, repr=False)
     div_v: np.ndarray = dataclasses.field(default=None, repr=False)
     balsara: np.ndarray = dataclasses.field(default=None, repr=False)
+    # subgrid state (hydrotools.sph.subgrid): time until which a wind particle stays
+    # hydrodynamically decoupled (None: no winds), star formation rate, cold gas fraction
+    wind_until: np.ndarray = dataclasses.field(default=None, repr=False)
+    sfr: np.ndarray = dataclasses.field(default=None, repr=False)
+    x_cold: np.ndarray = dataclasses.field(default=None, repr=False)
+
+    def decoupled(self) -> np.ndarray | None:
+        """Mask of the wind particles that are hydrodynamically decoupled now (None if none)."""
+        if self.wind_until is None:
+            return None
+        mask = self.wind_until > self.time
+        return mask if mask.any() else None
 
     @property
     def n(self) -> int:
         """Number of particles."""
         return self.mass.size
+
+    def reorder(self, perm: np.ndarray) -> None:
+        """Permute every per-particle array by the index array ``perm`` (in place)."""
+        for f in dataclasses.fields(self):
+            arr = getattr(self, f.name)
+            if isinstance(arr, np.ndarray):
+                setattr(self, f.name, arr[perm])
 
     def check(self, params: SPHParams) -> None:
         """Refuse NaN or non-positive masses, NaN positions, particles outside a periodic box."""
@@ -164,6 +183,45 @@ def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
     return lo, length
 
 
+def sort_by_cell(p: Particles, params: SPHParams) -> None:
+    """Store the particles in the order of the cells they lie in (in place).
+
+    Neighbours are then near each other in memory: on the 64^3 benchmark box a step takes
+    ~2.5x longer with the particles in random order (as a glass leaves them) than sorted.
+    """
+    lo, length = domain(p, params)
+    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+    p.reorder(grid.order)
+
+
+def search_radii(grid: CellGrid, H: np.ndarray, H_cut: float) -> np.ndarray:
+    """Per particle, the radius the force loop must search in ``grid``: max(H_i, M_c), M_c the
+    largest H <= H_cut among the cells close enough to the particle's cell c to hold a
+    neighbour j with r_ij < H_j <= H_cut (a max-filter of the per-cell largest H over
+    ceil(H_cut / cell side) cells each way). Where H is uniform this is H_i; a particle next
+    to larger-H gas searches as far as that gas reaches. Pairs with H_j > H_cut come from the
+    coarse grid of :func:`compute_forces`.
+    """
+    from scipy.ndimage import maximum_filter
+
+    counts = np.diff(grid.cell_start)
+    n_cells = counts.size
+    sorted_H = np.minimum(H[grid.order], H_cut)
+    hmax = np.zeros(n_cells)
+    filled = counts > 0
+    hmax[filled] = np.maximum.reduceat(sorted_H, grid.cell_start[:-1][filled])
+    k = np.where(grid.ncell > 1, np.ceil(H_cut / grid.cell_len).astype(np.int64), 0)
+    reach = maximum_filter(
+        hmax.reshape(tuple(grid.ncell)),
+        size=tuple(2 * k + 1),
+        mode="wrap" if grid.periodic else "constant",
+    ).ravel()
+    cell_of = np.repeat(np.arange(n_cells), counts)  # the cell of each sorted slot
+    R = np.empty(H.size)
+    R[grid.order] = np.maximum(H[grid.order], reach[cell_of])
+    return R
+
+
 def compute_forces(
     p: Particles,
     params: SPHParams,
@@ -177,6 +235,10 @@ def compute_forces(
     vel = p.vel if vel is None else vel
     thermal = p.thermal if thermal is None else thermal
     lo, length = domain(p, params)
+    # decoupled wind particles neither count as neighbours nor feel the gas (their density is
+    # still that of the gas around them)
+    decoupled = p.decoupled()
+    src = p.mass if decoupled is None else np.where(decoupled, 0.0, p.mass)
     dens = compute_density(
         p.pos,
         vel,
@@ -188,6 +250,7 @@ def compute_forces(
         lo,
         length,
         params.periodic,
+        source_mass=src,
     )
     p.H = dens["H"]
     p.rho = dens["rho"]
@@ -202,8 +265,9 @@ def compute_forces(
     p.f_grad = dens["f_grad"]
     p.div_v = dens["div_v"]
     p.balsara = balsara
-    H_cut = cell_size_for(p.H)
-    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, H_cut)
+    H_cut = large_H(p.H)
+    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+    R_search = search_radii(grid, p.H, H_cut)
     big = np.nonzero(p.H > H_cut)[0]
     H_big = float(p.H[big].max()) if big.size else H_cut
     big_grid = CellGrid(p.pos[big], params.dim, lo, length, params.periodic, H_big)
@@ -213,8 +277,9 @@ def compute_forces(
     p.v_sig = np.zeros(p.n)
     F.force_loop(
         p.pos,
+        p.pos[grid.order],
         vel,
-        p.mass,
+        src,
         p.H,
         p.rho,
         p.P,
@@ -230,7 +295,7 @@ def compute_forces(
         params.periodic,
         grid.order,
         grid.cell_start,
-        H_cut,
+        R_search,
         big_grid.cell_len,
         big_grid.ncell,
         big_order,
@@ -246,6 +311,9 @@ def compute_forces(
         p.dthermal,
         p.v_sig,
     )
+    if decoupled is not None:
+        p.acc[decoupled] = 0.0
+        p.dthermal[decoupled] = 0.0
 
 
 def courant_step(p: Particles, params: SPHParams) -> float:
@@ -268,6 +336,7 @@ def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
         p.pos[:, : params.dim] = np.where(
             p.pos[:, : params.dim] >= L[: params.dim], 0.0, p.pos[:, : params.dim]
         )
+    sort_by_cell(p, params)
     # predict H from the continuity equation (H ~ rho^(-1/d), d ln rho/dt = -div v) so the
     # density solve starts close to its answer
     p.H = p.H * np.exp(np.clip(p.div_v * dt / params.dim, -0.2, 0.2))
