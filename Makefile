@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cooling.py
 	$(BIN)/python benchmarks/bench_sh03.py
 	$(BIN)/python benchmarks/bench_grid.py
+	$(BIN)/python benchmarks/bench_post.py
 
 clean:
 	rm -rf $(VENV) results .snakemake .pytest_cache .ruff_cache
