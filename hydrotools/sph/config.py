@@ -31,6 +31,11 @@ class SchemeConfig:
     balsara: bool = param(True, doc="Balsara switch")
     formulation: str = param("entropy", doc="entropy | energy", check=one_of("entropy", "energy"))
     courant: float = param(0.3, doc="dt = courant min(H / v_sig)", check=positive)
+    time_steps: str = param(
+        "global",
+        doc="global (one Courant step for all) | individual (power-of-two bins, limiter)",
+        check=one_of("global", "individual"),
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,6 +153,10 @@ class SPHRunConfig:
             )
         if self.physics.active and abs(self.gamma - 5.0 / 3.0) > 1e-12:
             raise ConfigError("gamma", "cooling and star formation assume gamma = 5/3")
+        if self.physics.active and self.scheme.time_steps == "individual":
+            raise ConfigError(
+                "scheme.time_steps", "subgrid physics runs with global time steps only"
+            )
         if self.physics.star_formation != "none" and self.problem != "box":
             raise ConfigError("physics.star_formation", "star formation runs in problem: box")
         allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,), "box": (3,), "kh": (2,)}[

@@ -95,6 +95,7 @@ def density_loop(
     order,
     start,
     H_max,
+    targets,
     rho,
     f_grad,
     div_v,
@@ -102,8 +103,8 @@ def density_loop(
     n_found,
     status,
 ):
-    """Solve the smoothing-length constraint V_d H_i^d rho_i = N_ngb m_i for every particle
-    (in parallel), the sums taken over neighbours of mass ``m_src``.
+    """Solve the smoothing-length constraint V_d H_i^d rho_i = N_ngb m_i for the particles
+    ``targets`` (indices; in parallel), the sums taken over all neighbours of mass ``m_src``.
 
     ``H`` is both the starting guess and the result. The neighbours within SEARCH_MARGIN x H
     are gathered once into a per-task buffer and every Newton iteration sums over it, so the
@@ -112,12 +113,13 @@ def density_loop(
     NOT_CONVERGED after ``MAX_ITER`` iterations.
     """
     V = VOLUME[dim - 1]
-    n = pos.shape[0]
+    n = targets.size
     for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
         cj = np.empty(512, dtype=np.int64)
         cr = np.empty(512)
         sep = np.empty((512, 3))
-        for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+        for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+            i = targets[t]
             target = n_ngb * mass[i]
             h = H[i]
             lo_h = 0.0
@@ -215,6 +217,7 @@ def compute_density(
     length: np.ndarray,
     periodic: bool,
     source_mass: np.ndarray | None = None,
+    targets: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Densities, smoothing lengths and grad-h factors of all particles.
 
@@ -234,6 +237,9 @@ def compute_density(
         The masses in the sums (default ``mass``): zero for particles that must not count as
         neighbours (decoupled winds), which still get a density of the gas around them from
         the constraint with their own ``mass``.
+    targets : numpy.ndarray of int, optional
+        Only these particles are solved for (default: all); the others keep the ``H`` given
+        and get zeros (individual time steps: the active particles).
 
     Returns
     -------
@@ -270,6 +276,7 @@ def compute_density(
         grid.order,
         grid.cell_start,
         half_box,
+        np.arange(n) if targets is None else np.asarray(targets, dtype=np.int64),
         rho,
         f,
         div,

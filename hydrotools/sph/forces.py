@@ -131,12 +131,14 @@ def force_loop(
     eps_visc,
     gamma,
     formulation,
+    targets,
     acc,
     dthermal,
     v_sig,
 ):
     """Accelerations ``acc`` (N, 3), thermal rates ``dthermal`` (dA/dt or du/dt) and maximum
-    signal velocities ``v_sig`` of every particle (in parallel over particles).
+    signal velocities ``v_sig`` of the particles ``targets`` (indices; in parallel over them),
+    summed over all their neighbours.
 
     Pairs interact when r_ij < max(H_i, H_j). Particle i searches the cells within
     ``R_search[i]`` (:func:`hydrotools.sph.integrate.search_radii`: at least H_i and every
@@ -146,7 +148,7 @@ def force_loop(
     beyond R_i, so each pair is found exactly once in O(N). ``balsara`` holds f^B_i (ones to
     switch it off).
     """
-    n = pos.shape[0]
+    n = targets.size
     inv_H = 1.0 / H
     dnorm = sigma(kernel, dim) * inv_H ** (dim + 1)
     p_term = f_grad * P / (rho * rho)
@@ -154,7 +156,8 @@ def force_loop(
         cj = np.empty(512, dtype=np.int64)
         cr = np.empty(512)
         sep = np.empty((512, 3))
-        for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+        for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+            i = targets[t]
             R = R_search[i]
             ranges, need = neighbour_ranges(pos[i], R, lo, cell_len, ncell, periodic, start)
             if need > cj.shape[0]:

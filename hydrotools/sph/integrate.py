@@ -107,6 +107,10 @@ class Particles:
     wind_until: np.ndarray = dataclasses.field(default=None, repr=False)
     sfr: np.ndarray = dataclasses.field(default=None, repr=False)
     x_cold: np.ndarray = dataclasses.field(default=None, repr=False)
+    # individual time steps (hydrotools.sph.timebins): bin b (dt = span / 2^b) and the tick at
+    # which the particle's current step began
+    time_bin: np.ndarray = dataclasses.field(default=None, repr=False)
+    step_start: np.ndarray = dataclasses.field(default=None, repr=False)
 
     def decoupled(self) -> np.ndarray | None:
         """Mask of the wind particles that are hydrodynamically decoupled now (None if none)."""
@@ -227,10 +231,14 @@ def compute_forces(
     params: SPHParams,
     vel: np.ndarray | None = None,
     thermal: np.ndarray | None = None,
+    active: np.ndarray | None = None,
 ) -> None:
     """Density, smoothing lengths, pressures and forces at the current positions (in place).
 
     ``vel`` and ``thermal`` are the predicted values to use (default: the particles' own).
+    With ``active`` (indices; individual time steps) only those particles get a new density,
+    H, Balsara factor and force; the others keep theirs (their pressure and sound speed follow
+    ``thermal`` and their stored density) and act as neighbours.
     """
     vel = p.vel if vel is None else vel
     thermal = p.thermal if thermal is None else thermal
@@ -251,20 +259,26 @@ def compute_forces(
         length,
         params.periodic,
         source_mass=src,
+        targets=active,
     )
+    sel = slice(None) if active is None else active
+    if active is None:
+        p.rho, p.n_ngb, p.f_grad, p.div_v = (
+            dens["rho"],
+            dens["n_ngb"],
+            dens["f_grad"],
+            dens["div_v"],
+        )
+        p.balsara = np.ones(p.n)
+    for name, key in (("rho", "rho"), ("n_ngb", "n_ngb"), ("f_grad", "f_grad"), ("div_v", "div_v")):
+        getattr(p, name)[sel] = dens[key][sel]
     p.H = dens["H"]
-    p.rho = dens["rho"]
-    p.n_ngb = dens["n_ngb"]
     p.P = pressure(thermal, p.rho, params)
     p.c = np.sqrt(params.gamma * p.P / p.rho)
     if params.balsara:
-        a = np.abs(dens["div_v"])
-        balsara = a / (a + dens["curl_v"] + 1e-4 * p.c / p.H)
-    else:
-        balsara = np.ones(p.n)
-    p.f_grad = dens["f_grad"]
-    p.div_v = dens["div_v"]
-    p.balsara = balsara
+        a = np.abs(dens["div_v"][sel])
+        p.balsara[sel] = a / (a + dens["curl_v"][sel] + 1e-4 * p.c[sel] / p.H[sel])
+    balsara = p.balsara
     H_cut = large_H(p.H)
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
     R_search = search_radii(grid, p.H, H_cut)
@@ -272,9 +286,10 @@ def compute_forces(
     H_big = float(p.H[big].max()) if big.size else H_cut
     big_grid = CellGrid(p.pos[big], params.dim, lo, length, params.periodic, H_big)
     big_order = big[big_grid.order]
-    p.acc = np.zeros((p.n, 3))
-    p.dthermal = np.zeros(p.n)
-    p.v_sig = np.zeros(p.n)
+    if active is None:
+        p.acc = np.zeros((p.n, 3))
+        p.dthermal = np.zeros(p.n)
+        p.v_sig = np.zeros(p.n)
     F.force_loop(
         p.pos,
         p.pos[grid.order],
@@ -307,6 +322,7 @@ def compute_forces(
         params.eps,
         params.gamma,
         params.formulation,
+        np.arange(p.n) if active is None else np.asarray(active, dtype=np.int64),
         p.acc,
         p.dthermal,
         p.v_sig,

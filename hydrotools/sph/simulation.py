@@ -37,6 +37,7 @@ from hydrotools.sph.integrate import (
 )
 from hydrotools.sph.kernels import KERNELS
 from hydrotools.sph.subgrid import Stars, Subgrid
+from hydrotools.sph.timebins import advance
 from hydrotools.units import UnitSystem
 
 
@@ -142,6 +143,8 @@ def _gas(p: Particles, prm: SPHParams, units: UnitSystem) -> dict[str, np.ndarra
         "SignalVelocity": p.v_sig,
         "NumberOfNeighbours": p.n_ngb,
         "VelocityDivergence": p.div_v,
+        "GradHFactor": p.f_grad,
+        "BalsaraFactor": p.balsara,
     }
     if p.sfr is not None:  # subgrid state (GADGET-4's StarFormationRate is in Msun/yr)
         out["StarFormationRate"] = p.sfr * units.mass / units.time * YEAR / M_SUN
@@ -189,6 +192,9 @@ def particles_from_snapshot(snap: dict) -> Particles:
         p.P = np.array(g["Pressure"], dtype=float)
         p.n_ngb = np.array(g["NumberOfNeighbours"], dtype=np.int64)
         p.div_v = np.array(g["VelocityDivergence"], dtype=float)
+        if "GradHFactor" in g:
+            p.f_grad = np.array(g["GradHFactor"], dtype=float)
+            p.balsara = np.array(g["BalsaraFactor"], dtype=float)
     if "WindDecoupledUntil" in g:
         p.wind_until = np.array(g["WindDecoupledUntil"], dtype=float)
     return p
@@ -224,6 +230,7 @@ def _diag_row(
     stars: Stars,
     sub: Subgrid | None,
     totals: dict[str, float],
+    updates: int,
 ) -> dict[str, float]:
     """One row of the diagnostics: conserved totals of gas and stars, the step, neighbour
     counts and, with subgrid physics, star formation and temperatures."""
@@ -246,6 +253,7 @@ def _diag_row(
         ngb_min=float(p.n_ngb.min()),
         ngb_mean=float(p.n_ngb.mean()),
         ngb_max=float(p.n_ngb.max()),
+        particle_updates=float(updates),
     )
     if sub is not None:
         T = sub.temperatures(p, prm)
@@ -292,6 +300,7 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
         "wind_mass": mass,
         "n_off_table": "1",
         "n_wind_launches": "1",
+        "particle_updates": "1",
     }
     for ax in "xyz":
         unit_of[f"momentum_{ax}"] = f"{U.mass * U.velocity:.7g} g cm s^-1"
@@ -306,6 +315,7 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
         "expected_stellar_mass": "running total of the expected mass turned into stars",
         "wind_mass": "mass launched in winds (running total)",
         "n_wind_launches": "wind particles launched (running total)",
+        "particle_updates": "particles that got new forces in the step",
         "n_off_table": "particles clamped to the cooling table (running total)",
     }
     names = [n for n in rows[0] if n != "time"]
@@ -385,10 +395,22 @@ def run(
     if not rows:
         if sub is not None:  # a step of zero length: the rates and phases of the start
             _, next_id = sub.apply(p, stars, prm, 0.0, next_id)
-        rows.append(_diag_row(p, prm, 0.0, stars, sub, totals))
+        rows.append(_diag_row(p, prm, 0.0, stars, sub, totals, 0))
     steps = 0
     while next_snap < len(times):
         target = times[next_snap]
+        if cfg.scheme.time_steps == "individual":
+
+            def on_step(dt_sys: float, updated: int) -> None:
+                rows.append(_diag_row(p, prm, dt_sys, stars, sub, totals, updated))
+                if progress is not None:
+                    progress(len(rows) - 1, p.time, dt_sys)
+
+            steps += advance(p, prm, float(target), on_step, cfg.max_steps - steps)
+            p.time = float(target)
+            _write_outputs(out_dir, next_snap, p, prm, units, params, stars, sub, rows)
+            next_snap += 1
+            continue
         dt = courant_step(p, prm)
         if sub is not None:
             dt = min(dt, sub.time_step(p, prm))
@@ -421,26 +443,28 @@ def run(
         steps += 1
         if steps > cfg.max_steps:
             raise ConvergenceError(f"more than max_steps = {cfg.max_steps} steps")
-        rows.append(_diag_row(p, prm, dt, stars, sub, totals))
+        rows.append(_diag_row(p, prm, dt, stars, sub, totals, p.n))
         if progress is not None:
             progress(steps, p.time, dt)
         if hit:
-            write_snapshot(
-                out_dir / f"snapshot_{next_snap:03d}.hdf5",
-                time=p.time,
-                box=prm.length,
-                periodic=prm.periodic,
-                dim=prm.dim,
-                units=units.gadget_attributes(),
-                gas=_gas(p, prm, units),
-                parameters=params,
-                stars=stars.snapshot() if sub is not None else None,
-            )
-            write_dataset(
-                _diag_dataset(rows, units),
-                out_dir / "diagnostics.nc",
-                parameters=params,
-                force=True,
-            )
+            _write_outputs(out_dir, next_snap, p, prm, units, params, stars, sub, rows)
             next_snap += 1
     return p
+
+
+def _write_outputs(out_dir, k, p, prm, units, params, stars, sub, rows) -> None:
+    """Snapshot ``k`` and the diagnostics so far (both atomically)."""
+    write_snapshot(
+        out_dir / f"snapshot_{k:03d}.hdf5",
+        time=p.time,
+        box=prm.length,
+        periodic=prm.periodic,
+        dim=prm.dim,
+        units=units.gadget_attributes(),
+        gas=_gas(p, prm, units),
+        parameters=params,
+        stars=stars.snapshot() if sub is not None else None,
+    )
+    write_dataset(
+        _diag_dataset(rows, units), out_dir / "diagnostics.nc", parameters=params, force=True
+    )

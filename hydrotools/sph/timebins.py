@@ -1,0 +1,245 @@
+"""Individual power-of-two time steps: GADGET-2's timeline with a wake-up limiter.
+
+An interval [t_a, t_b] between two outputs is divided into 2^MAX_BIN ticks. Particle i steps
+with dt_i = (t_b - t_a) / 2^b_i, its bin b_i the smallest with dt_i <= C H_i / v_sig,i (the
+seed's Delta t_CV), and a step may begin only at a tick that is a multiple of its length, so
+the particles ending a step at the same tick are synchronised there and all of them end at
+t_b. Every system step drifts all particles to the next tick where some step ends (with
+their half-step velocities, and the density and H of the inactive ones predicted from
+div v); the particles ending there (the active set) get new densities and forces, with the
+velocities and entropies of the others predicted to that time, close their step with a
+half kick and open the next with another, in the KDK form of the global scheme.
+
+Limiter (Saitoh & Makino 2009; SWIFT's time-step limiter): no particle steps more than
+2^LIMIT times longer than a neighbour. An active particle's bin is raised to at least its
+neighbours' largest bin minus LIMIT, and neighbours whose bin is smaller than its own minus
+LIMIT are woken: their step is cut short at the current tick (their opening kick corrected
+to the shortened step), they get new forces there and start a short step. Without this, cold
+gas ahead of a blast would sleep through the shock's arrival.
+
+Momentum is no longer conserved to round-off (a pair's forces act over different steps); it
+is with global steps, which stay the default.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numba
+import numpy as np
+
+from hydrotools.errors import ConvergenceError
+from hydrotools.sph.density import cell_size_for
+from hydrotools.sph.integrate import (
+    Particles,
+    SPHParams,
+    compute_forces,
+    domain,
+    sort_by_cell,
+)
+from hydrotools.sph.neighbours import CellGrid, neighbour_ranges, separation
+
+#: ticks per interval are 2^MAX_BIN
+MAX_BIN = 40
+#: a particle's step is at most 2^LIMIT times its neighbours'
+LIMIT = 2
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def neighbour_bins(
+    pos, H, bins, targets, lo, cell_len, ncell, length, periodic, order, start, limit, out, wake
+):
+    """For each target i: the largest bin among its neighbours (r < H_i) into ``out[i]``, and
+    ``wake[j] = True`` for neighbours whose bin is below bins[i] - ``limit``."""
+    for t in numba.prange(targets.size):
+        i = targets[t]
+        ranges, _ = neighbour_ranges(pos[i], H[i], lo, cell_len, ncell, periodic, start)
+        H2 = H[i] * H[i]
+        b_max = 0
+        for k in range(ranges.shape[0]):
+            for s in range(ranges[k, 0], ranges[k, 1]):
+                j = order[s]
+                _, _, _, r2 = separation(pos[i], pos[j], length, periodic)
+                if r2 < H2:
+                    b_max = max(b_max, bins[j])
+                    if bins[j] < bins[i] - limit:
+                        wake[j] = True
+        out[i] = b_max
+
+
+def _courant_bins(p: Particles, prm: SPHParams, idx: np.ndarray, span: float) -> np.ndarray:
+    """Smallest bins b with span / 2^b <= C H / v_sig for the particles ``idx``."""
+    dt = prm.courant * p.H[idx] / p.v_sig[idx]
+    b = np.ceil(np.log2(span / dt)).astype(np.int64)
+    if np.any(b > MAX_BIN):
+        k = idx[int(np.argmax(b))]
+        raise ConvergenceError(
+            f"particle {p.ids[k]} needs a step of {float(dt.min())!r}, below 2^-{MAX_BIN} of "
+            "the output interval"
+        )
+    return np.maximum(b, 0)
+
+
+def _align(b: np.ndarray, now: int) -> np.ndarray:
+    """Raise bins until the tick ``now`` is a multiple of the step length 2^(MAX_BIN - b)."""
+    b = b.copy()
+    for _ in range(MAX_BIN + 1):
+        bad = (now % (1 << (MAX_BIN - b))) != 0
+        if not bad.any():
+            return b
+        b[bad] += 1
+    return b
+
+
+def _limit(p: Particles, prm: SPHParams, idx: np.ndarray, bins: np.ndarray) -> np.ndarray:
+    """Apply the limiter to the new bins ``bins`` of the particles ``idx``: raise them to the
+    neighbours' largest bin minus LIMIT; return the mask of the particles to wake."""
+    lo, length = domain(p, prm)
+    grid = CellGrid(p.pos, prm.dim, lo, length, prm.periodic, cell_size_for(p.H))
+    all_bins = p.time_bin.copy()
+    all_bins[idx] = bins
+    out = np.zeros(p.n, dtype=np.int64)
+    wake = np.zeros(p.n, dtype=np.bool_)
+    neighbour_bins(
+        p.pos,
+        p.H,
+        all_bins,
+        idx,
+        grid.lo,
+        grid.cell_len,
+        grid.ncell,
+        grid.length,
+        prm.periodic,
+        grid.order,
+        grid.cell_start,
+        LIMIT,
+        out,
+        wake,
+    )
+    bins[:] = np.maximum(bins, out[idx] - LIMIT)
+    wake[idx] = False
+    return wake
+
+
+def advance(
+    p: Particles,
+    prm: SPHParams,
+    t_end: float,
+    on_step: Callable[[float], None] | None = None,
+    max_steps: int = 10**7,
+) -> int:
+    """Advance synchronised particles (forces current, at ``p.time``) to ``t_end`` with
+    individual steps; all particles are synchronised again at the end.
+
+    Parameters
+    ----------
+    p : Particles
+    prm : SPHParams
+    t_end : float
+        End of the interval (internal time), > p.time.
+    on_step : callable, optional
+        Called after every system step with its length and the number of particles that
+        got new forces in it.
+    max_steps : int
+        Bound on the system steps.
+
+    Returns
+    -------
+    int
+        Number of system steps taken.
+    """
+    t0 = p.time
+    span = t_end - t0
+    tick = span / 2.0**MAX_BIN
+    every = np.arange(p.n)
+    p.time_bin = _courant_bins(p, prm, every, span)
+    _limit(p, prm, every, p.time_bin)
+    p.step_start = np.zeros(p.n, dtype=np.int64)
+    _kick(p, p.time_bin, every, tick, 0.5)
+    now = 0
+    steps = 0
+    total = 1 << MAX_BIN
+    while now < total:
+        ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
+        nxt = int(ends.min())
+        dt_sys = (nxt - now) * tick
+        _drift(p, prm, dt_sys)
+        now = nxt
+        p.time = t0 + now * tick if now < total else t_end
+        ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
+        active = np.nonzero(ends == now)[0]
+        updated = _close_and_reopen(p, prm, active, now, tick, span, ends)
+        steps += 1
+        if on_step is not None:
+            on_step(dt_sys, updated)
+        if steps > max_steps:
+            raise ConvergenceError(f"more than max_steps = {max_steps} steps")
+    return steps
+
+
+def _kick(p: Particles, bins: np.ndarray, idx: np.ndarray, tick: float, frac: float) -> None:
+    """Half kicks (frac 0.5) of the particles ``idx`` over their steps of the bins ``bins``."""
+    dt = (2.0 ** (MAX_BIN - bins)) * tick * frac
+    p.vel[idx] += p.acc[idx] * dt[:, None]
+    p.thermal[idx] += p.dthermal[idx] * dt
+
+
+def _drift(p: Particles, prm: SPHParams, dt: float) -> None:
+    """Move every particle by v dt; predict rho and H of all from the continuity equation."""
+    p.pos = p.pos + p.vel * dt
+    if prm.periodic:
+        d = prm.dim
+        p.pos[:, :d] %= prm.length[:d]
+        p.pos[:, :d] = np.where(p.pos[:, :d] >= prm.length[:d], 0.0, p.pos[:, :d])
+    growth = np.clip(p.div_v * dt, -0.2 * prm.dim, 0.2 * prm.dim)
+    p.rho = p.rho * np.exp(-growth)
+    p.H = p.H * np.exp(growth / prm.dim)
+    sort_by_cell(p, prm)
+
+
+def _predicted(p: Particles, now: int, tick: float) -> tuple[np.ndarray, np.ndarray]:
+    """Velocities and thermal variables of every particle predicted to the tick ``now``
+    from the middle of its current step (the half-step values of the KDK scheme)."""
+    mid = p.step_start + 0.5 * (2.0 ** (MAX_BIN - p.time_bin))
+    lag = (now - mid) * tick
+    return p.vel + p.acc * lag[:, None], p.thermal + p.dthermal * lag
+
+
+def _close_and_reopen(p, prm, active, now, tick, span, ends) -> int:
+    """Forces, closing and opening kicks of the active particles at the tick ``now`` (and of
+    the neighbours the limiter wakes); returns how many particles got new forces."""
+    vel, thermal = _predicted(p, now, tick)
+    compute_forces(p, prm, vel, thermal, active=active)
+    _kick(p, p.time_bin[active], active, tick, 0.5)  # closing half kick
+    if now == 1 << MAX_BIN:
+        return active.size
+    bins = _align(_courant_bins(p, prm, active, span), now)
+    wake = _limit(p, prm, active, bins)
+    bins = _align(bins, now)
+    p.time_bin[active] = bins
+    p.step_start[active] = now
+    _kick(p, bins, active, tick, 0.5)  # opening half kick of the next step
+    woken = np.nonzero(wake & (ends > now))[0]
+    if not woken.size:
+        return active.size
+    # cut the woken particles' steps short at `now`: take back the part of the opening kick
+    # beyond `now`, then close and reopen them like the active ones
+    done = (now - p.step_start[woken]) * tick
+    full = (2.0 ** (MAX_BIN - p.time_bin[woken])) * tick
+    p.vel[woken] -= p.acc[woken] * (0.5 * (full - done))[:, None]
+    p.thermal[woken] -= p.dthermal[woken] * 0.5 * (full - done)
+    vel, thermal = _predicted(p, now, tick)
+    # their predicted values: from the middle of the shortened step
+    lag = 0.5 * done
+    vel[woken] = p.vel[woken] + p.acc[woken] * lag[:, None]
+    thermal[woken] = p.thermal[woken] + p.dthermal[woken] * lag
+    compute_forces(p, prm, vel, thermal, active=woken)
+    p.vel[woken] += p.acc[woken] * (0.5 * done)[:, None]
+    p.thermal[woken] += p.dthermal[woken] * 0.5 * done
+    bins_w = _courant_bins(p, prm, woken, span)
+    _limit(p, prm, woken, bins_w)  # at least the waking neighbour's bin - LIMIT
+    bins_w = _align(bins_w, now)
+    p.time_bin[woken] = bins_w
+    p.step_start[woken] = now
+    _kick(p, bins_w, woken, tick, 0.5)
+    return active.size + woken.size
