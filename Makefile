@@ -36,6 +36,7 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cooling.py
 	$(BIN)/python benchmarks/bench_sh03.py
+	$(BIN)/python benchmarks/bench_sph.py
 	$(BIN)/python benchmarks/bench_grid.py
 	$(BIN)/python benchmarks/bench_post.py
 
