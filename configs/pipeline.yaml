@@ -1,4 +1,6 @@
-# The default pipeline of `make run` (sized for a laptop: about a minute on 2 cores).
+# The default pipeline of `make run`, sized for a laptop (see the README for its wall time).
+# Wildcards: cooling.redshifts, sfr.t0_star_Gyr and sph.sod_sweep.resolutions are sweeps: add a
+# value to add its jobs. Runs and boxes take `hydrotools sph run --set` overrides.
 results: results
 cooling:
   config: configs/cooling.yaml
@@ -7,7 +9,29 @@ cooling:
   plot_nH: [1.0e-4, 1.0]
 sfr:
   config: configs/sh03.yaml
+  t0_star_Gyr: [1.0, 2.1, 4.0]
 sph:
   runs:                      # run name -> SPH config (its `problem` picks the exact solution)
-    sod1d: configs/sph/sod1d.yaml
-    gresho2d: configs/sph/gresho_small.yaml
+    sod3d:
+      config: configs/sph/sod3d.yaml
+      set: [resolution=32, cross_section=16, glass_steps=20]
+    sedov3d:
+      config: configs/sph/sedov3d.yaml
+      set: [resolution=24]
+    gresho2d:
+      config: configs/sph/gresho2d.yaml
+  sod_sweep:
+    config: configs/sph/sod1d.yaml
+    resolutions: [50, 100, 200, 400]
+  boxes:
+    cooling_box:
+      config: configs/sph/cooling_box.yaml
+      set: [resolution=6]
+    sf_box:
+      config: configs/sph/sf_box.yaml
+      set: [resolution=6]
+    wind_box:
+      config: configs/sph/wind_box.yaml
+      set: [resolution=6]
+compare:
+  sod: {grid_cells: 200, sph_resolution: 400}

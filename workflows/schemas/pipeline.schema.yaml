@@ -1,8 +1,25 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: hydrotools default pipeline config (configs/pipeline.yaml)
+description: hydrotools pipeline config (configs/pipeline.yaml)
 type: object
 additionalProperties: false
 required: [results, cooling, sfr, sph]
+$defs:
+  run:
+    type: object
+    additionalProperties: false
+    required: [config]
+    properties:
+      config:
+        type: string
+        description: SPH run config (configs/sph/*.yaml)
+      set:
+        type: array
+        items: {type: string, pattern: "^[A-Za-z_][A-Za-z0-9_.]*=[^'\"]+$"}
+        description: "`hydrotools sph run --set` overrides, e.g. resolution=16"
+  runs:
+    type: object
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+    additionalProperties: {$ref: "#/$defs/run"}
 properties:
   results:
     type: string
@@ -18,11 +35,13 @@ properties:
       redshifts:
         type: array
         minItems: 1
+        uniqueItems: true
         items: {type: number, minimum: 0}
+        description: one table and cooling-curve plot per redshift and UV background
       uvb:
         type: array
         minItems: 1
-        items: {type: string}
+        items: {type: string, pattern: "^[A-Za-z0-9_./-]+$"}
         description: UV backgrounds (none, katz96, treecool or a TREECOOL path)
       plot_nH:
         type: array
@@ -32,17 +51,50 @@ properties:
   sfr:
     type: object
     additionalProperties: false
-    required: [config]
+    required: [config, t0_star_Gyr]
     properties:
       config:
         type: string
         description: SH03 config file passed to every sfr command
+      t0_star_Gyr:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0}
+        description: star formation timescales t0* [Gyr] of the Kennicutt-relation sweep
   sph:
     type: object
     additionalProperties: false
-    required: [runs]
+    required: [runs, sod_sweep, boxes]
     properties:
       runs:
+        $ref: "#/$defs/runs"
+        description: "run name -> SPH run (its config's problem: sod, sedov or gresho) compared with the exact solution"
+      sod_sweep:
         type: object
-        description: problem name (sod1d, gresho2d, sedov3d, ...) -> SPH run config
-        additionalProperties: {type: string}
+        additionalProperties: false
+        required: [config, resolutions]
+        properties:
+          config:
+            type: string
+            description: the Sod 1-D config run at every resolution
+          resolutions:
+            type: array
+            minItems: 2
+            uniqueItems: true
+            items: {type: integer, minimum: 8, maximum: 100000}
+            description: left-state particles per unit length; the order is fitted over them
+      boxes:
+        $ref: "#/$defs/runs"
+        description: box name -> subgrid test box checked by `hydrotools sph plot-box`
+  compare:
+    type: object
+    additionalProperties: false
+    description: SPH against the grid solver (`hydrotools compare`); leave out to skip
+    properties:
+      sod:
+        type: object
+        additionalProperties: false
+        properties:
+          grid_cells: {type: integer, minimum: 8, maximum: 4096}
+          sph_resolution: {type: integer, minimum: 8, maximum: 4096}
