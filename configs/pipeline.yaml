@@ -32,6 +32,6 @@ sph:
       set: [resolution=6]
     wind_box:
       config: configs/sph/wind_box.yaml
-      set: [resolution=6]
+      set: [resolution=8, t_end=0.05]
 compare:
   sod: {grid_cells: 200, sph_resolution: 400}

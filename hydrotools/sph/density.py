@@ -154,7 +154,9 @@ def density_loop(
                     h_new = 1.26 * h if hi_h == np.inf else 0.5 * (lo_h + hi_h)
                 if h_new > H_max:
                     if h >= H_max:  # even half the box holds too little mass
-                        st = TOO_LARGE
+                        # a decoupled wind (no source mass) may sit where the coupled gas
+                        # is thin: it keeps half the box and the density found there
+                        st = OK if m_src[i] == 0.0 else TOO_LARGE
                         break
                     h_new = H_max
                 h = h_new

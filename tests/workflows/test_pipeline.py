@@ -140,7 +140,7 @@ sph:
       set: [resolution=6]
     wind_box:
       config: {root}/configs/sph/wind_box.yaml
-      set: [resolution=6]
+      set: [resolution=8, t_end=0.05]
 compare:
   sod: {{grid_cells: 100, sph_resolution: 100}}
 """
