@@ -190,9 +190,15 @@ def plot_sph_profiles(result: dict, path: Path) -> Path:
         if result["problem"] == "gresho"
         else ("v_x" if result["problem"] == "sod" else "v_r")
     )
-    for ax, key, name in zip(axes, ("rho", "v", "P"), ("density", vlabel, "pressure"), strict=True):
+    curve = result.get("exact_curve")  # (x, rho, v, P) on a fine grid, where provided
+    for k, (ax, key, name) in enumerate(
+        zip(axes, ("rho", "v", "P"), ("density", vlabel, "pressure"), strict=True)
+    ):
         ax.plot(x, result[key], ".", ms=1.5, alpha=0.4, label="SPH particles")
-        ax.plot(x[order], result[f"{key}_exact"][order], "k-", lw=1.2, label="exact")
+        if curve is not None:
+            ax.plot(curve[0], curve[k + 1], "k-", lw=1.2, label="exact")
+        else:
+            ax.plot(x[order], result[f"{key}_exact"][order], "k-", lw=1.2, label="exact")
         ax.set_xlabel(label)
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)

@@ -68,6 +68,8 @@ def compare(snap: dict[str, Any], problem: str) -> dict[str, Any]:
         re, ve, pe = sol.profiles(r, t)
         R = sol.shock_radius(t)
         out.update(x=r, rho=rho, v=vr, P=P, rho_exact=re, v_exact=ve, P_exact=pe)
+        rf = np.linspace(0.0, float(r.max()), 800)  # the exact curve for plots
+        out["exact_curve"] = (rf, *sol.profiles(rf, t))
         inside = r < 1.5 * R
         out["L1"] = {
             "rho": float(np.mean(np.abs(rho[inside] - re[inside]))),
@@ -103,6 +105,8 @@ def compare(snap: dict[str, Any], problem: str) -> dict[str, Any]:
         )
         ve, pe = gresho_state(r)
         out.update(x=r, rho=rho, v=vphi, P=P, rho_exact=np.ones_like(r), v_exact=ve, P_exact=pe)
+        rf = np.linspace(0.0, float(r.max()), 800)
+        out["exact_curve"] = (rf, np.ones_like(rf), *gresho_state(rf))
         inside = r < 0.5
         out["L1"] = {
             "v_phi": float(np.mean(np.abs(vphi[inside] - ve[inside]))),
@@ -113,4 +117,4 @@ def compare(snap: dict[str, Any], problem: str) -> dict[str, Any]:
 
 def summary(result: dict[str, Any]) -> dict[str, Any]:
     """The scalar figures of :func:`compare` (JSON-ready)."""
-    return {k: v for k, v in result.items() if not isinstance(v, np.ndarray)}
+    return {k: v for k, v in result.items() if not isinstance(v, np.ndarray | tuple)}
