@@ -1,8 +1,23 @@
 """Shared fixtures."""
 
+import os
+
 import pytest
 
 from hydrotools.cooling import CoolingModel, uvb_from_name
+
+
+@pytest.fixture(scope="session", autouse=True)
+def glass_cache(tmp_path_factory):
+    """Relaxed glasses go to a cache of this test session, not the user's."""
+    path = tmp_path_factory.mktemp("glass_cache")
+    old = os.environ.get("HYDROTOOLS_CACHE")
+    os.environ["HYDROTOOLS_CACHE"] = str(path)
+    yield path
+    if old is None:
+        del os.environ["HYDROTOOLS_CACHE"]
+    else:
+        os.environ["HYDROTOOLS_CACHE"] = old
 
 
 @pytest.fixture(scope="session")

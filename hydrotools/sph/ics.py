@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 
+from hydrotools.io.datasets import atomic_path
 from hydrotools.sph.forces import ENTROPY
 from hydrotools.sph.integrate import Particles, SPHParams
 from hydrotools.sph.kernels import VOLUME
@@ -236,3 +240,38 @@ def kelvin_helmholtz(
     p.mass = rho * float(np.prod(params.box[:2])) / len(pos)
     p.H = (params.n_ngb * p.mass / (VOLUME[1] * rho)) ** 0.5
     return p
+
+
+def glass_cache_dir() -> Path:
+    """Where relaxed glasses are kept for reuse: ``$HYDROTOOLS_CACHE`` or
+    ``$XDG_CACHE_HOME/hydrotools`` (default ``~/.cache/hydrotools``)."""
+    root = os.environ.get("HYDROTOOLS_CACHE")
+    if root:
+        return Path(root)
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "hydrotools"
+
+
+def cached_glass(n_side: int, params: SPHParams, steps: int, seed: int = 1) -> np.ndarray:
+    """Positions of :func:`make_glass` (N, 3), relaxed once and then read from the cache.
+
+    The relaxation is deterministic in (n_side, box, dim, kernel, N_ngb, steps, seed), which
+    name the cache file, so a cached glass is the one a fresh relaxation would give; the file
+    is written atomically. The 3-D Sod tube's two cubes take ~10 s to relax on 2 cores.
+    """
+    d = params.dim
+    box = "x".join(f"{b:g}" for b in params.box[:d])
+    name = f"glass_{d}d_n{n_side}_box{box}_k{params.kernel}_ngb{params.n_ngb:g}_s{steps}_seed{seed}"
+    path = glass_cache_dir() / f"{name}.npy"
+    if path.is_file():
+        pos = np.load(path)
+        if pos.shape == (n_side**d, 3):
+            return pos
+    pos = make_glass(n_side, params, steps=steps, seed=seed).pos
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as f:
+                np.save(f, pos)
+    except OSError:  # a read-only home: relax again next time
+        pass
+    return pos

@@ -78,8 +78,7 @@ def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
             unit = SPHParams(dim=3, n_ngb=prm.n_ngb, kernel=prm.kernel)
             n_right = round(cfg.cross_section * (0.125) ** (1 / 3))
             cubes = tuple(
-                ics.make_glass(n, unit, steps=cfg.glass_steps).pos
-                for n in (cfg.cross_section, n_right)
+                ics.cached_glass(n, unit, cfg.glass_steps) for n in (cfg.cross_section, n_right)
             )
         return ics.sod(cfg.resolution, prm, n_cross=cfg.cross_section, cubes=cubes)
     pos = None

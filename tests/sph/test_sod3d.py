@@ -59,3 +59,18 @@ def test_lattice_start_is_the_known_failure():
     """Kept as a regression marker: lattices give P* ~0.38 (30% high) at every resolution."""
     s, P, _, _ = star_left(run_3d(glass_steps=0))
     assert P > 1.15 * s.p_star
+
+
+def test_glass_cubes_are_relaxed_once_and_reused(glass_cache):
+    """The Sod tube's glass cubes come from the cache on a second run: the same positions
+    as a fresh relaxation (the relaxation is deterministic), read back bit for bit."""
+    from hydrotools.sph.ics import cached_glass, make_glass
+    from hydrotools.sph.integrate import SPHParams
+
+    unit = SPHParams(dim=3, n_ngb=48.0)
+    first = cached_glass(8, unit, steps=5)
+    assert len(list(glass_cache.glob("glass_3d_n8_*_s5_seed1.npy"))) == 1
+    second = cached_glass(8, unit, steps=5)
+    np.testing.assert_array_equal(first, second)
+    fresh = make_glass(8, unit, steps=5).pos
+    np.testing.assert_allclose(first, fresh, rtol=0, atol=1e-12)
