@@ -54,13 +54,14 @@ class CellGrid:
         self.order, self.cell_start = _bin(pos, self.lo, self.cell_len, ncell)
 
 
-@numba.njit(**_JIT)
+@numba.njit(inline="always", **_JIT)
 def _cell_of(x, lo, cell_len, ncell):
-    c = np.empty(3, dtype=np.int64)
+    """Flat index of the cell holding position x (clamped into the grid)."""
+    c = 0
     for d in range(3):
-        k = int((x[d] - lo[d]) / cell_len[d])
-        c[d] = min(max(k, 0), ncell[d] - 1)
-    return (c[0] * ncell[1] + c[1]) * ncell[2] + c[2]
+        k = min(max(int((x[d] - lo[d]) / cell_len[d]), 0), ncell[d] - 1)
+        c = c * ncell[d] + k
+    return c
 
 
 @numba.njit(**_JIT)
