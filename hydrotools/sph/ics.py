@@ -192,7 +192,7 @@ def make_glass(
     velocities are damped by exp(-dt / t_damp) with t_damp = 0.1 sound-crossing times of a
     smoothing length. ``n_side^dim`` particles in the box of ``params``.
     """
-    from hydrotools.sph.integrate import compute_forces, courant_step, sort_by_cell
+    from hydrotools.sph.integrate import compute_forces, courant_step, sort_by_cell, wrap
 
     rng = np.random.default_rng(seed)
     d = params.dim
@@ -205,7 +205,8 @@ def make_glass(
         dt = courant_step(p, params)
         t_damp = 0.1 * float(np.median(p.H / p.c))
         p.vel = (p.vel + p.acc * dt) * np.exp(-dt / t_damp)
-        p.pos[:, :d] = (p.pos[:, :d] + p.vel[:, :d] * dt) % np.asarray(params.box[:d])
+        p.pos = p.pos + p.vel * dt
+        wrap(p.pos, params)
         sort_by_cell(p, params)
         compute_forces(p, params)
         if progress is not None:

@@ -262,16 +262,14 @@ def compute_forces(
         targets=active,
     )
     sel = slice(None) if active is None else active
+    fields = ("rho", "n_ngb", "f_grad", "div_v")
     if active is None:
-        p.rho, p.n_ngb, p.f_grad, p.div_v = (
-            dens["rho"],
-            dens["n_ngb"],
-            dens["f_grad"],
-            dens["div_v"],
-        )
+        for name in fields:
+            setattr(p, name, dens[name])
         p.balsara = np.ones(p.n)
-    for name, key in (("rho", "rho"), ("n_ngb", "n_ngb"), ("f_grad", "f_grad"), ("div_v", "div_v")):
-        getattr(p, name)[sel] = dens[key][sel]
+    else:
+        for name in fields:
+            getattr(p, name)[active] = dens[name][active]
     p.H = dens["H"]
     p.P = pressure(thermal, p.rho, params)
     p.c = np.sqrt(params.gamma * p.P / p.rho)
@@ -340,6 +338,27 @@ def courant_step(p: Particles, params: SPHParams) -> float:
     return float(params.courant * np.min(ratio)) if ratio.size else np.inf
 
 
+def wrap(pos: np.ndarray, params: SPHParams) -> None:
+    """Map positions (N, 3) into a periodic box in place (no-op for open boxes)."""
+    if params.periodic:
+        d = params.dim
+        L = params.length[:d]
+        pos[:, :d] %= L
+        pos[:, :d] = np.where(pos[:, :d] >= L, 0.0, pos[:, :d])  # x % L can round up to L
+
+
+def drift(p: Particles, params: SPHParams, dt: float) -> None:
+    """Move every particle by v dt, predict rho and H from the continuity equation
+    (d ln rho/dt = -div v, H ~ rho^(-1/d), the change capped at 20% in H per drift) so the
+    density solve starts near its answer, and keep the particles in cell order."""
+    p.pos = p.pos + p.vel * dt
+    wrap(p.pos, params)
+    growth = np.clip(p.div_v * dt, -0.2 * params.dim, 0.2 * params.dim)
+    p.rho = p.rho * np.exp(-growth)
+    p.H = p.H * np.exp(growth / params.dim)
+    sort_by_cell(p, params)
+
+
 def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
     """Advance the particles by one kick-drift-kick step of length ``dt`` (in place).
 
@@ -348,17 +367,7 @@ def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
     half = 0.5 * dt
     p.vel = p.vel + p.acc * half
     p.thermal = p.thermal + p.dthermal * half
-    p.pos = p.pos + p.vel * dt
-    if params.periodic:
-        L = params.length
-        p.pos[:, : params.dim] %= L[: params.dim]
-        p.pos[:, : params.dim] = np.where(
-            p.pos[:, : params.dim] >= L[: params.dim], 0.0, p.pos[:, : params.dim]
-        )
-    sort_by_cell(p, params)
-    # predict H from the continuity equation (H ~ rho^(-1/d), d ln rho/dt = -div v) so the
-    # density solve starts close to its answer
-    p.H = p.H * np.exp(np.clip(p.div_v * dt / params.dim, -0.2, 0.2))
+    drift(p, params, dt)
     vel_pred = p.vel + p.acc * half
     thermal_pred = p.thermal + p.dthermal * half
     compute_forces(p, params, vel_pred, thermal_pred)

@@ -56,11 +56,11 @@ from hydrotools.cooling.evolve import cool_isochoric_with
 from hydrotools.cooling.tables import CoolingTableLookup
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset
-from hydrotools.sfr.sh03 import S_BETA, S_RHOTH, effective_state
+from hydrotools.sfr.sh03 import N_S, S_BETA, S_RHOTH, effective_state
 from hydrotools.sfr.winds import wind_speed
 from hydrotools.sph import forces as F
 from hydrotools.sph.config import PhysicsConfig
-from hydrotools.sph.integrate import Particles, SPHParams, internal_energy, pressure
+from hydrotools.sph.integrate import Particles, SPHParams, internal_energy, pressure, wrap
 from hydrotools.units import UnitSystem
 
 _JIT = {"cache": True, "nogil": True}
@@ -160,9 +160,7 @@ class Stars:
     def drift(self, dt: float, params: SPHParams) -> None:
         """x += v dt (no forces act on stars in these boxes), wrapped into a periodic box."""
         self.pos = self.pos + self.vel * dt
-        if params.periodic:
-            d = params.dim
-            self.pos[:, :d] %= params.length[:d]
+        wrap(self.pos, params)
 
     def snapshot(self) -> dict[str, np.ndarray]:
         """PartType4 datasets."""
@@ -224,7 +222,7 @@ class Subgrid:
         if physics.cooling == "table":
             self._load_table(Path(physics.cooling_table))
         self.sh03 = None
-        self.s = np.zeros(9)
+        self.s = np.zeros(N_S)  # SH03 off: gas_step never reads it
         self.v_wind = 0.0
         if physics.star_formation == "sh03":
             self.sh03 = physics.sh03.model(X, physics.uvb, physics.redshift)
@@ -394,7 +392,6 @@ class Subgrid:
             new_ids = np.where(whole[k], p.ids[k], next_id + np.arange(k.size))
             next_id += k.size
             stars.add(p.pos[k], p.vel[k], mass, new_ids, p.time)
-            p.mass = p.mass.copy()
             p.mass[k] -= mass
             rep.star_mass = float(mass.sum())
             rep.n_stars = int(k.size)
@@ -436,7 +433,6 @@ class Subgrid:
             return
         direction = rng.normal(size=(k.size, 3))
         direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-        p.vel = p.vel.copy()
         p.vel[k] += self.v_wind * direction
         travel = self.cfg.wind_free_travel * KPC / self.units.length
         p.wind_until[k] = p.time + travel / self.v_wind

@@ -35,7 +35,7 @@ from hydrotools.sph.integrate import (
     SPHParams,
     compute_forces,
     domain,
-    sort_by_cell,
+    drift,
 )
 from hydrotools.sph.neighbours import CellGrid, neighbour_ranges, separation
 
@@ -163,7 +163,7 @@ def advance(
         ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
         nxt = int(ends.min())
         dt_sys = (nxt - now) * tick
-        _drift(p, prm, dt_sys)
+        drift(p, prm, dt_sys)
         now = nxt
         p.time = t0 + now * tick if now < total else t_end
         ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
@@ -182,19 +182,6 @@ def _kick(p: Particles, bins: np.ndarray, idx: np.ndarray, tick: float, frac: fl
     dt = (2.0 ** (MAX_BIN - bins)) * tick * frac
     p.vel[idx] += p.acc[idx] * dt[:, None]
     p.thermal[idx] += p.dthermal[idx] * dt
-
-
-def _drift(p: Particles, prm: SPHParams, dt: float) -> None:
-    """Move every particle by v dt; predict rho and H of all from the continuity equation."""
-    p.pos = p.pos + p.vel * dt
-    if prm.periodic:
-        d = prm.dim
-        p.pos[:, :d] %= prm.length[:d]
-        p.pos[:, :d] = np.where(p.pos[:, :d] >= prm.length[:d], 0.0, p.pos[:, :d])
-    growth = np.clip(p.div_v * dt, -0.2 * prm.dim, 0.2 * prm.dim)
-    p.rho = p.rho * np.exp(-growth)
-    p.H = p.H * np.exp(growth / prm.dim)
-    sort_by_cell(p, prm)
 
 
 def _predicted(p: Particles, now: int, tick: float) -> tuple[np.ndarray, np.ndarray]:
