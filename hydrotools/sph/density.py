@@ -20,7 +20,7 @@ import numpy as np
 
 from hydrotools.errors import ConvergenceError
 from hydrotools.sph.kernels import VOLUME, sigma, w_dw
-from hydrotools.sph.neighbours import CellGrid, neighbour_ranges, separation
+from hydrotools.sph.neighbours import ROWS, CellGrid, gather, neighbour_ranges
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 
@@ -36,28 +36,6 @@ CHUNK = 64
 #: candidates are gathered once within SEARCH_MARGIN x H; the Newton iterations sum over that
 #: list, and only an H beyond it triggers a new gather
 SEARCH_MARGIN = 1.05
-
-
-@numba.njit(inline="always", **_JIT)
-def _candidates(xi, R, ranges, cell_pos, length, periodic, order, cj, cr, sep):
-    """Store the particles j with r_ij < R (index, r_ij and x_i - x_j) found in ``ranges``
-    of the cell order; returns their number. The buffers must hold every particle of the
-    ranges (written without a branch, the accepted ones packed at the front); ``cell_pos``
-    holds the positions in cell order."""
-    R2 = R * R
-    m = 0
-    for k in range(ranges.shape[0]):
-        for s in range(ranges[k, 0], ranges[k, 1]):
-            dx, dy, dz, r2 = separation(xi, cell_pos[s], length, periodic)
-            cj[m] = order[s]
-            cr[m] = r2
-            sep[m, 0] = dx
-            sep[m, 1] = dy
-            sep[m, 2] = dz
-            m += r2 < R2
-    for k in range(m):
-        cr[k] = np.sqrt(cr[k])
-    return m
 
 
 @numba.njit(inline="always", **_JIT)
@@ -118,6 +96,8 @@ def density_loop(
         cj = np.empty(512, dtype=np.int64)
         cr = np.empty(512)
         sep = np.empty((512, 3))
+        rows = np.empty((ROWS, 2), dtype=np.int64)
+        shifts = np.empty((ROWS, 3))
         for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
             i = targets[t]
             target = n_ngb * mass[i]
@@ -131,14 +111,18 @@ def density_loop(
             for _ in range(MAX_ITER):
                 if h > R:
                     R = min(SEARCH_MARGIN * h, max(H_max, h))
-                    ranges, need = neighbour_ranges(pos[i], R, lo, cell_len, ncell, periodic, start)
+                    rows, shifts, k_rows, need, exact = neighbour_ranges(
+                        pos[i], R, lo, cell_len, ncell, length, periodic, start, rows, shifts
+                    )
                     if need > cj.shape[0]:
                         cj = np.empty(2 * need, dtype=np.int64)
                         cr = np.empty(2 * need)
                         sep = np.empty((2 * need, 3))
-                    m = _candidates(
-                        pos[i], R, ranges, cell_pos, length, periodic, order, cj, cr, sep
+                    m = gather(
+                        pos[i], R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr, sep
                     )
+                    for k in range(m):
+                        cr[k] = np.sqrt(cr[k])
                 r, dr = _mass_sums(h, m, cj, cr, m_src, kernel, dim)
                 g = V * h**dim * r - target
                 dg = V * (dim * h ** (dim - 1) * r + h**dim * dr)

@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from hydrotools.sph.kernels import sigma, w_dw
-from hydrotools.sph.neighbours import neighbour_cells, neighbour_ranges, separation
+from hydrotools.sph.neighbours import ROWS, gather, neighbour_ranges
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 
@@ -122,6 +122,7 @@ def force_loop(
     R_search,
     big_cell_len,
     big_ncell,
+    big_pos,
     big_order,
     big_start,
     H_big,
@@ -144,9 +145,9 @@ def force_loop(
     ``R_search[i]`` (:func:`hydrotools.sph.integrate.search_radii`: at least H_i and every
     H_j <= H_cut that can reach it; ``cell_pos``: positions in the cells' order); the few
     particles with H > H_cut sit in a second, coarser grid (cells of side H_big = their
-    largest H; ``big_order`` holds global indices) that each particle searches for pairs
-    beyond R_i, so each pair is found exactly once in O(N). ``balsara`` holds f^B_i (ones to
-    switch it off).
+    largest H; ``big_order`` holds global indices, ``big_pos`` their positions in that order)
+    that each particle searches for pairs beyond R_i, so each pair is found exactly once in
+    O(N). ``balsara`` holds f^B_i (ones to switch it off).
     """
     n = targets.size
     inv_H = 1.0 / H
@@ -156,27 +157,38 @@ def force_loop(
         cj = np.empty(512, dtype=np.int64)
         cr = np.empty(512)
         sep = np.empty((512, 3))
+        rows = np.empty((ROWS, 2), dtype=np.int64)
+        shifts = np.empty((ROWS, 3))
+        rows_b = np.empty((ROWS, 2), dtype=np.int64)
+        shifts_b = np.empty((ROWS, 3))
         for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
             i = targets[t]
             R = R_search[i]
-            ranges, need = neighbour_ranges(pos[i], R, lo, cell_len, ncell, periodic, start)
-            if need > cj.shape[0]:
-                cj = np.empty(2 * need, dtype=np.int64)
-                cr = np.empty(2 * need)
-                sep = np.empty((2 * need, 3))
-            # source 0: the cells within R (pairs with r < R); collected without a branch
+            rows, shifts, k_rows, need, exact = neighbour_ranges(
+                pos[i], R, lo, cell_len, ncell, length, periodic, start, rows, shifts
+            )
+            k_big = need_big = 0
+            exact_big = True
+            if big_order.size > 0:  # the coarse grid of the large-H particles
+                rows_b, shifts_b, k_big, need_big, exact_big = neighbour_ranges(
+                    pos[i],
+                    H_big,
+                    lo,
+                    big_cell_len,
+                    big_ncell,
+                    length,
+                    periodic,
+                    big_start,
+                    rows_b,
+                    shifts_b,
+                )
+            if need + need_big > cj.shape[0]:
+                cj = np.empty(2 * (need + need_big), dtype=np.int64)
+                cr = np.empty(2 * (need + need_big))
+                sep = np.empty((2 * (need + need_big), 3))
+            # source 0: the cells within R; pairs with r < max(H_i, H_j), packed in place
             R2 = R * R
-            m = 0
-            for kr in range(ranges.shape[0]):
-                for s in range(ranges[kr, 0], ranges[kr, 1]):
-                    dx, dy, dz, r2 = separation(pos[i], cell_pos[s], length, periodic)
-                    cj[m] = order[s]
-                    cr[m] = r2
-                    sep[m, 0] = dx
-                    sep[m, 1] = dy
-                    sep[m, 2] = dz
-                    m += r2 < R2
-            # keep the pairs inside max(H_i, H_j) (packed in place, again without a branch)
+            m = gather(pos[i], R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr, sep)
             m_pair = 0
             for k in range(m):
                 Hmax = max(H[i], H[cj[k]])
@@ -186,6 +198,29 @@ def force_loop(
                 sep[m_pair, 1] = sep[k, 1]
                 sep[m_pair, 2] = sep[k, 2]
                 m_pair += (cr[k] < Hmax * Hmax) & (cr[k] > 0.0)
+            # source 1: the large-H particles beyond R that reach i (r_ij < H_j)
+            m_big = gather(
+                pos[i],
+                H_big,
+                rows_b,
+                shifts_b,
+                k_big,
+                exact_big,
+                big_pos,
+                big_order,
+                length,
+                cj[m_pair:],
+                cr[m_pair:],
+                sep[m_pair:],
+            )
+            for k in range(m_pair, m_pair + m_big):
+                Hj = H[cj[k]]
+                cj[m_pair] = cj[k]
+                cr[m_pair] = cr[k]
+                sep[m_pair, 0] = sep[k, 0]
+                sep[m_pair, 1] = sep[k, 1]
+                sep[m_pair, 2] = sep[k, 2]
+                m_pair += (cr[k] >= R2) & (cr[k] < Hj * Hj)
             ax = 0.0
             ay = 0.0
             az = 0.0
@@ -223,42 +258,6 @@ def force_loop(
                 visc_heat += vh
                 pdv += pd
                 vmax = max(vmax, vs if mass[j] > 0.0 else 0.0)  # decoupled winds: mass 0
-            # source 1: the coarse grid of the large-H particles (pairs beyond R inside H_j)
-            for cc in neighbour_cells(pos[i], H_big, lo, big_cell_len, big_ncell, periodic):
-                for s in range(big_start[cc], big_start[cc + 1]):
-                    j = big_order[s]
-                    dx, dy, dz, r2 = separation(pos[i], pos[j], length, periodic)
-                    if r2 < R2 or r2 >= H[j] * H[j]:
-                        continue
-                    fac, vh, pd, vs = _pair(
-                        i,
-                        j,
-                        dx,
-                        dy,
-                        dz,
-                        np.sqrt(r2),
-                        vel,
-                        mass,
-                        H,
-                        inv_H,
-                        dnorm,
-                        rho,
-                        p_term,
-                        c,
-                        balsara,
-                        kernel,
-                        dim,
-                        visc,
-                        alpha,
-                        beta_visc,
-                        eps_visc,
-                    )
-                    ax -= fac * dx
-                    ay -= fac * dy
-                    az -= fac * dz
-                    visc_heat += vh
-                    pdv += pd
-                    vmax = max(vmax, vs if mass[j] > 0.0 else 0.0)  # decoupled winds: mass 0
             acc[i, 0] = ax
             acc[i, 1] = ay
             acc[i, 2] = az

@@ -277,7 +277,9 @@ def compute_forces(
         a = np.abs(dens["div_v"][sel])
         p.balsara[sel] = a / (a + dens["curl_v"][sel] + 1e-4 * p.c[sel] / p.H[sel])
     balsara = p.balsara
-    H_cut = large_H(p.H)
+    # the max-filter of search_radii covers H up to twice the 99th percentile; the rarer
+    # larger H (a hot bubble) are searched through a coarse grid of their own
+    H_cut = min(float(p.H.max()), 2.0 * large_H(p.H))
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
     R_search = search_radii(grid, p.H, H_cut)
     big = np.nonzero(p.H > H_cut)[0]
@@ -311,6 +313,7 @@ def compute_forces(
         R_search,
         big_grid.cell_len,
         big_grid.ncell,
+        p.pos[big_order],
         big_order,
         big_grid.cell_start,
         H_big,

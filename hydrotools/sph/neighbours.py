@@ -141,54 +141,151 @@ def neighbour_cells(x, radius, lo, cell_len, ncell, periodic):
     return out
 
 
+#: rows in a fresh range buffer (enough for a search across 8 x 8 cells)
+ROWS = 128
+
+
 @numba.njit(inline="always", **_JIT)
-def neighbour_ranges(x, radius, lo, cell_len, ncell, periodic, start):
-    """The particles of every cell within ``radius`` of ``x`` as ranges of the cell order.
+def _gap(x, lo, cell_len, k):
+    """Distance from x to the interval of (unwrapped) cell k along one axis (0 inside)."""
+    left = lo + k * cell_len
+    return max(left - x, x - (left + cell_len), 0.0)
+
+
+@numba.njit(inline="always", **_JIT)
+def _fill_ranges(x, radius, lo, cell_len, ncell, length, periodic, start, rows, shifts):
+    """The particles of the cells within ``radius`` of ``x`` as ranges of the cell order.
 
     Cells adjacent along the last axis are adjacent in the counting sort, so the cells of one
-    row are one range of ``order`` (two where a periodic row wraps). Returns ``(ranges,
-    count)``: an (K, 2) array of [begin, end) positions in ``order`` and the number of
-    particles they hold.
+    row (fixed first two cell indices) are one range of ``order``, two where a periodic row
+    wraps. Each row is cut to the cells that the sphere of ``radius`` reaches, and rows it
+    misses are left out: a search of 1.05 H through cells of side H/2 then visits ~150
+    particles instead of the ~210 of the full 5^3 cells. Fills ``rows[:K]`` with the [begin,
+    end) positions of the K ranges and ``shifts[:K]`` with the periodic image offset of each
+    range's particles, so that (x - x_j) - shift is the separation to the image of j inside
+    the searched cells. Returns ``(K, count, exact)``: ``count`` particles in all; ``exact``
+    is False where the search covers a whole periodic axis, and only the minimum image
+    (:func:`separation`) is then right. K < 0 (nothing written) when ``rows`` holds fewer
+    than -K rows: :func:`neighbour_ranges` then makes room.
     """
     a0, na = _axis_range(x[0], lo[0], cell_len[0], ncell[0], radius, periodic)
     b0, nb = _axis_range(x[1], lo[1], cell_len[1], ncell[1], radius, periodic)
     e0, ne = _axis_range(x[2], lo[2], cell_len[2], ncell[2], radius, periodic)
-    nz = ncell[2]
-    e_first = e0 % nz
-    wrap = e_first + ne > nz
-    out = np.empty((na * nb * (2 if wrap else 1), 2), dtype=np.int64)
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    if na * nb * 2 > rows.shape[0]:
+        return -na * nb * 2, 0, True
+    # a search spanning a whole periodic axis needs the minimum image and no cut along it
+    full_x = periodic and na >= nx
+    full_y = periodic and nb >= ny
+    full_z = periodic and ne >= nz
+    exact = not (full_x or full_y or full_z)
+    R2 = radius * radius
     m = 0
     count = 0
     for a in range(a0, a0 + na):
-        ia = a % ncell[0]
+        # periodic rows: a0 >= -nx and a0 + na <= 2 nx, so one shift at most (no division)
+        ia = a + nx if a < 0 else (a - nx if a >= nx else a)
+        sx = (length[0] if a >= nx else (-length[0] if a < 0 else 0.0)) if periodic else 0.0
+        gx = 0.0 if full_x else _gap(x[0], lo[0], cell_len[0], a)
         for b in range(b0, b0 + nb):
-            row = (ia * ncell[1] + b % ncell[1]) * nz
-            if wrap:
-                out[m, 0] = start[row + e_first]
-                out[m, 1] = start[row + nz]
-                out[m + 1, 0] = start[row]
-                out[m + 1, 1] = start[row + e_first + ne - nz]
-                m += 2
+            ib = b + ny if b < 0 else (b - ny if b >= ny else b)
+            sy = (length[1] if b >= ny else (-length[1] if b < 0 else 0.0)) if periodic else 0.0
+            gy = 0.0 if full_y else _gap(x[1], lo[1], cell_len[1], b)
+            d2 = gx * gx + gy * gy
+            if d2 >= R2:
+                continue  # the sphere misses this row
+            if full_z:
+                f0, nf = e0, ne
             else:
-                out[m, 0] = start[row + e_first]
-                out[m, 1] = start[row + e_first + ne]
+                f0, nf = _axis_range(x[2], lo[2], cell_len[2], nz, np.sqrt(R2 - d2), periodic)
+            ef = f0 + nz if f0 < 0 else (f0 - nz if f0 >= nz else f0)
+            sz = (length[2] if f0 >= nz else (-length[2] if f0 < 0 else 0.0)) if periodic else 0.0
+            row = (ia * ny + ib) * nz
+            rows[m, 0] = start[row + ef]
+            shifts[m, 0] = sx
+            shifts[m, 1] = sy
+            shifts[m, 2] = sz
+            if ef + nf > nz:  # the row wraps: its cells from ef to the end, then from 0
+                rows[m, 1] = start[row + nz]
                 m += 1
+                rows[m, 0] = start[row]
+                rows[m, 1] = start[row + ef + nf - nz]
+                shifts[m, 0] = sx
+                shifts[m, 1] = sy
+                shifts[m, 2] = sz + length[2]
+            else:
+                rows[m, 1] = start[row + ef + nf]
+            m += 1
     for k in range(m):
-        count += out[k, 1] - out[k, 0]
-    return out, count
+        count += rows[k, 1] - rows[k, 0]
+    return m, count, exact
+
+
+@numba.njit(inline="always", **_JIT)
+def neighbour_ranges(x, radius, lo, cell_len, ncell, length, periodic, start, rows, shifts):
+    """The cell ranges of a search of ``radius`` around ``x`` (:func:`_fill_ranges`) in the
+    buffers ``rows`` (K, 2) and ``shifts`` (K, 3), which are replaced by larger ones when they
+    are too small. Returns ``(rows, shifts, K, count, exact)``."""
+    k, count, exact = _fill_ranges(
+        x, radius, lo, cell_len, ncell, length, periodic, start, rows, shifts
+    )
+    if k < 0:
+        rows = np.empty((-k, 2), dtype=np.int64)
+        shifts = np.empty((-k, 3))
+        k, count, exact = _fill_ranges(
+            x, radius, lo, cell_len, ncell, length, periodic, start, rows, shifts
+        )
+    return rows, shifts, k, count, exact
+
+
+@numba.njit(inline="always", **_JIT)
+def gather(xi, R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr2, sep):
+    """Pack the particles j with r_ij < R of the ranges ``rows[:k_rows]`` (from
+    :func:`neighbour_ranges`) at the front of the buffers: index ``cj``, squared distance
+    ``cr2`` and x_i - x_j in ``sep``; returns their number. Written without a branch on r (every
+    particle of the ranges is stored, the accepted ones advance the count), so the buffers
+    must hold all of them; ``cell_pos`` holds the positions in cell order."""
+    R2 = R * R
+    m = 0
+    for k in range(k_rows):
+        sx = shifts[k, 0]
+        sy = shifts[k, 1]
+        sz = shifts[k, 2]
+        for s in range(rows[k, 0], rows[k, 1]):
+            if exact:
+                dx = (xi[0] - cell_pos[s, 0]) - sx
+                dy = (xi[1] - cell_pos[s, 1]) - sy
+                dz = (xi[2] - cell_pos[s, 2]) - sz
+                r2 = dx * dx + dy * dy + dz * dz
+            else:
+                dx, dy, dz, r2 = separation(xi, cell_pos[s], length, True)
+            cj[m] = order[s]
+            cr2[m] = r2
+            sep[m, 0] = dx
+            sep[m, 1] = dy
+            sep[m, 2] = dz
+            m += r2 < R2
+    return m
 
 
 @numba.njit(parallel=True, **_JIT)
-def count_neighbours(pos, radius, lo, cell_len, ncell, length, periodic, order, start, out):
-    """Number of particles j (including i) with |x_i - x_j| < radius[i] (for tests)."""
+def count_neighbours(
+    pos, radius, lo, cell_len, ncell, length, periodic, order, start, out, sep_sum
+):
+    """Number of particles j (including i) with |x_i - x_j| < radius[i] into ``out``, and the
+    sum of their separations x_i - x_j into ``sep_sum`` (N, 3), found the way the SPH loops
+    find them (:func:`neighbour_ranges`, :func:`gather`; for tests)."""
+    cell_pos = pos[order]
     for i in numba.prange(pos.shape[0]):
-        cells = neighbour_cells(pos[i], radius[i], lo, cell_len, ncell, periodic)
-        r2max = radius[i] * radius[i]
-        k = 0
-        for c in cells:
-            for s in range(start[c], start[c + 1]):
-                j = order[s]
-                _, _, _, r2 = separation(pos[i], pos[j], length, periodic)
-                if r2 < r2max:
-                    k += 1
-        out[i] = k
+        rows = np.empty((ROWS, 2), dtype=np.int64)
+        shifts = np.empty((ROWS, 3))
+        rows, shifts, k, need, exact = neighbour_ranges(
+            pos[i], radius[i], lo, cell_len, ncell, length, periodic, start, rows, shifts
+        )
+        cj = np.empty(need, dtype=np.int64)
+        cr2 = np.empty(need)
+        sep = np.empty((need, 3))
+        m = gather(pos[i], radius[i], rows, shifts, k, exact, cell_pos, order, length, cj, cr2, sep)
+        out[i] = m
+        for d in range(3):
+            sep_sum[i, d] = sep[:m, d].sum()

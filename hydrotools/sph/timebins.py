@@ -37,7 +37,7 @@ from hydrotools.sph.integrate import (
     domain,
     drift,
 )
-from hydrotools.sph.neighbours import CellGrid, neighbour_ranges, separation
+from hydrotools.sph.neighbours import ROWS, CellGrid, neighbour_ranges, separation
 
 #: ticks per interval are 2^MAX_BIN
 MAX_BIN = 40
@@ -53,11 +53,15 @@ def neighbour_bins(
     ``wake[j] = True`` for neighbours whose bin is below bins[i] - ``limit``."""
     for t in numba.prange(targets.size):
         i = targets[t]
-        ranges, _ = neighbour_ranges(pos[i], H[i], lo, cell_len, ncell, periodic, start)
+        rows = np.empty((ROWS, 2), dtype=np.int64)
+        shifts = np.empty((ROWS, 3))
+        rows, shifts, k_rows, _, _ = neighbour_ranges(
+            pos[i], H[i], lo, cell_len, ncell, length, periodic, start, rows, shifts
+        )
         H2 = H[i] * H[i]
         b_max = 0
-        for k in range(ranges.shape[0]):
-            for s in range(ranges[k, 0], ranges[k, 1]):
+        for k in range(k_rows):
+            for s in range(rows[k, 0], rows[k, 1]):
                 j = order[s]
                 _, _, _, r2 = separation(pos[i], pos[j], length, periodic)
                 if r2 < H2:

@@ -32,17 +32,25 @@ def brute_density(pos, mass, H, kernel, dim, L, periodic):
     return rho
 
 
+@pytest.mark.parametrize("cells", ["radius", "small"])
 @pytest.mark.parametrize("periodic", [True, False])
 @pytest.mark.parametrize("dim", [1, 2, 3])
-def test_cell_search_matches_brute_force(dim, periodic):
+def test_cell_search_matches_brute_force(dim, periodic, cells):
+    """Every neighbour found once, with its minimum-image separation: cells as large as the
+    largest radius, and cells of a quarter of the median radius (rows cut to the sphere), with
+    a few radii near half the box (searches that span a whole periodic axis)."""
     rng = np.random.default_rng(dim)
     n = {1: 200, 2: 600, 3: 1500}[dim]
+    length = np.array([1.0, 0.8, 0.6]) if dim == 3 else np.ones(3)
     pos = np.zeros((n, 3))
-    pos[:, :dim] = rng.random((n, dim))
+    pos[:, :dim] = rng.random((n, dim)) * length[:dim]
     radius = rng.uniform(0.05, 0.2, n) if dim > 1 else rng.uniform(0.01, 0.05, n)
-    lo, length = np.zeros(3), np.ones(3)
-    grid = CellGrid(pos, dim, lo, length, periodic, radius.max())
+    radius[:5] = 0.49 * length[:dim].min()
+    lo = np.zeros(3)
+    cell = radius.max() if cells == "radius" else 0.25 * np.median(radius)
+    grid = CellGrid(pos, dim, lo, length, periodic, cell)
     got = np.empty(n, dtype=np.int64)
+    got_sep = np.empty((n, 3))
     count_neighbours(
         pos,
         radius,
@@ -54,14 +62,20 @@ def test_cell_search_matches_brute_force(dim, periodic):
         grid.order,
         grid.cell_start,
         got,
+        got_sep,
     )
     want = np.empty(n, dtype=np.int64)
+    want_sep = np.zeros((n, 3))
     for i in range(n):
-        d = pos[:, :dim] - pos[i, :dim]
+        d = pos[i, :dim] - pos[:, :dim]
         if periodic:
-            d -= np.rint(d)
-        want[i] = np.count_nonzero((d * d).sum(1) < radius[i] ** 2)
+            d -= length[:dim] * np.rint(d / length[:dim])
+        near = (d * d).sum(1) < radius[i] ** 2
+        want[i] = np.count_nonzero(near)
+        want_sep[i, :dim] = d[near].sum(axis=0)
     np.testing.assert_array_equal(got, want)
+    # sums of ~50 separations of size <= 0.5: round-off only
+    np.testing.assert_allclose(got_sep, want_sep, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("kernel", [CUBIC, WENDLAND_C2])
