@@ -100,6 +100,7 @@ def density_loop(
         shifts = np.empty((ROWS, 3))
         for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
             i = targets[t]
+            xi = (pos[i, 0], pos[i, 1], pos[i, 2])  # a tuple: no shared reference count
             target = n_ngb * mass[i]
             h = H[i]
             lo_h = 0.0
@@ -112,14 +113,14 @@ def density_loop(
                 if h > R:
                     R = min(SEARCH_MARGIN * h, max(H_max, h))
                     rows, shifts, k_rows, need, exact = neighbour_ranges(
-                        pos[i], R, lo, cell_len, ncell, length, periodic, start, rows, shifts
+                        xi, R, lo, cell_len, ncell, length, periodic, start, rows, shifts
                     )
                     if need > cj.shape[0]:
                         cj = np.empty(2 * need, dtype=np.int64)
                         cr = np.empty(2 * need)
                         sep = np.empty((2 * need, 3))
                     m = gather(
-                        pos[i], R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr, sep
+                        xi, R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr, sep
                     )
                     for k in range(m):
                         cr[k] = np.sqrt(cr[k])

@@ -153,6 +153,8 @@ def force_loop(
     inv_H = 1.0 / H
     dnorm = sigma(kernel, dim) * inv_H ** (dim + 1)
     p_term = f_grad * P / (rho * rho)
+    cell_H2 = (H * H)[order]  # H_j^2 in the order of the cells
+    big_H2 = (H * H)[big_order]
     for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
         cj = np.empty(512, dtype=np.int64)
         cr = np.empty(512)
@@ -163,15 +165,16 @@ def force_loop(
         shifts_b = np.empty((ROWS, 3))
         for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
             i = targets[t]
+            xi = (pos[i, 0], pos[i, 1], pos[i, 2])  # a tuple: no shared reference count
             R = R_search[i]
             rows, shifts, k_rows, need, exact = neighbour_ranges(
-                pos[i], R, lo, cell_len, ncell, length, periodic, start, rows, shifts
+                xi, R, lo, cell_len, ncell, length, periodic, start, rows, shifts
             )
             k_big = need_big = 0
             exact_big = True
             if big_order.size > 0:  # the coarse grid of the large-H particles
                 rows_b, shifts_b, k_big, need_big, exact_big = neighbour_ranges(
-                    pos[i],
+                    xi,
                     H_big,
                     lo,
                     big_cell_len,
@@ -186,21 +189,26 @@ def force_loop(
                 cj = np.empty(2 * (need + need_big), dtype=np.int64)
                 cr = np.empty(2 * (need + need_big))
                 sep = np.empty((2 * (need + need_big), 3))
-            # source 0: the cells within R; pairs with r < max(H_i, H_j), packed in place
-            R2 = R * R
-            m = gather(pos[i], R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr, sep)
-            m_pair = 0
-            for k in range(m):
-                Hmax = max(H[i], H[cj[k]])
-                cj[m_pair] = cj[k]
-                cr[m_pair] = cr[k]
-                sep[m_pair, 0] = sep[k, 0]
-                sep[m_pair, 1] = sep[k, 1]
-                sep[m_pair, 2] = sep[k, 2]
-                m_pair += (cr[k] < Hmax * Hmax) & (cr[k] > 0.0)
-            # source 1: the large-H particles beyond R that reach i (r_ij < H_j)
-            m_big = gather(
-                pos[i],
+            # source 0: the cells within R, pairs with r < max(H_i, H_j)
+            H2_i = H[i] * H[i]
+            m_pair = gather(
+                xi,
+                R,
+                rows,
+                shifts,
+                k_rows,
+                exact,
+                cell_pos,
+                order,
+                length,
+                cj,
+                cr,
+                sep,
+                (0.0, H2_i, cell_H2),
+            )
+            # source 1: the large-H particles beyond R that reach i (R <= r_ij < H_j)
+            m_pair += gather(
+                xi,
                 H_big,
                 rows_b,
                 shifts_b,
@@ -212,15 +220,8 @@ def force_loop(
                 cj[m_pair:],
                 cr[m_pair:],
                 sep[m_pair:],
+                (R * R, 0.0, big_H2),
             )
-            for k in range(m_pair, m_pair + m_big):
-                Hj = H[cj[k]]
-                cj[m_pair] = cj[k]
-                cr[m_pair] = cr[k]
-                sep[m_pair, 0] = sep[k, 0]
-                sep[m_pair, 1] = sep[k, 1]
-                sep[m_pair, 2] = sep[k, 2]
-                m_pair += (cr[k] >= R2) & (cr[k] < Hj * Hj)
             ax = 0.0
             ay = 0.0
             az = 0.0

@@ -85,6 +85,16 @@ def _bin(pos, lo, cell_len, ncell):
 
 
 @numba.njit(inline="always", **_JIT)
+def _nearest_image(d, L):
+    """The periodic image of a coordinate difference d (|d| < L) nearest to zero."""
+    if d > 0.5 * L:
+        return d - L
+    if d < -0.5 * L:
+        return d + L
+    return d
+
+
+@numba.njit(inline="always", **_JIT)
 def separation(xi, xj, length, periodic):
     """x_i - x_j (minimum image when periodic) and its squared norm."""
     dx = xi[0] - xj[0]
@@ -239,12 +249,17 @@ def neighbour_ranges(x, radius, lo, cell_len, ncell, length, periodic, start, ro
 
 
 @numba.njit(inline="always", **_JIT)
-def gather(xi, R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr2, sep):
+def gather(xi, R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr2, sep, pairs=None):
     """Pack the particles j with r_ij < R of the ranges ``rows[:k_rows]`` (from
     :func:`neighbour_ranges`) at the front of the buffers: index ``cj``, squared distance
     ``cr2`` and x_i - x_j in ``sep``; returns their number. Written without a branch on r (every
     particle of the ranges is stored, the accepted ones advance the count), so the buffers
-    must hold all of them; ``cell_pos`` holds the positions in cell order."""
+    must hold all of them; ``cell_pos`` holds the positions in cell order.
+
+    With ``pairs = (r2_min, H2_i, cell_H2)`` only the pairs of the force loop are kept:
+    r2_min <= r_ij^2 (and r_ij > 0) and r_ij < max(H_i, H_j), ``cell_H2`` holding H_j^2 in
+    cell order.
+    """
     R2 = R * R
     m = 0
     for k in range(k_rows):
@@ -256,15 +271,21 @@ def gather(xi, R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr2,
                 dx = (xi[0] - cell_pos[s, 0]) - sx
                 dy = (xi[1] - cell_pos[s, 1]) - sy
                 dz = (xi[2] - cell_pos[s, 2]) - sz
-                r2 = dx * dx + dy * dy + dz * dz
             else:
-                dx, dy, dz, r2 = separation(xi, cell_pos[s], length, True)
+                dx = _nearest_image(xi[0] - cell_pos[s, 0], length[0])
+                dy = _nearest_image(xi[1] - cell_pos[s, 1], length[1])
+                dz = _nearest_image(xi[2] - cell_pos[s, 2], length[2])
+            r2 = dx * dx + dy * dy + dz * dz
             cj[m] = order[s]
             cr2[m] = r2
             sep[m, 0] = dx
             sep[m, 1] = dy
             sep[m, 2] = dz
-            m += r2 < R2
+            if pairs is None:
+                m += r2 < R2
+            else:
+                reach2 = max(pairs[1], pairs[2][s])
+                m += (r2 < R2) & (r2 < reach2) & (r2 >= pairs[0]) & (r2 > 0.0)
     return m
 
 
@@ -277,15 +298,16 @@ def count_neighbours(
     find them (:func:`neighbour_ranges`, :func:`gather`; for tests)."""
     cell_pos = pos[order]
     for i in numba.prange(pos.shape[0]):
+        xi = (pos[i, 0], pos[i, 1], pos[i, 2])
         rows = np.empty((ROWS, 2), dtype=np.int64)
         shifts = np.empty((ROWS, 3))
         rows, shifts, k, need, exact = neighbour_ranges(
-            pos[i], radius[i], lo, cell_len, ncell, length, periodic, start, rows, shifts
+            xi, radius[i], lo, cell_len, ncell, length, periodic, start, rows, shifts
         )
         cj = np.empty(need, dtype=np.int64)
         cr2 = np.empty(need)
         sep = np.empty((need, 3))
-        m = gather(pos[i], radius[i], rows, shifts, k, exact, cell_pos, order, length, cj, cr2, sep)
+        m = gather(xi, radius[i], rows, shifts, k, exact, cell_pos, order, length, cj, cr2, sep)
         out[i] = m
         for d in range(3):
             sep_sum[i, d] = sep[:m, d].sum()

@@ -80,3 +80,26 @@ def test_force_loop_matches_direct_sum(viscosity, formulation):
         np.abs((p.mass[:, None] * p.acc).sum(axis=0)).max()
         < 1e-12 * (p.mass[:, None] * np.abs(p.acc)).sum()
     )
+
+
+def test_force_loop_with_a_few_very_large_smoothing_lengths():
+    """Four particles in an otherwise empty slab get H > 2x the 99th percentile: their pairs
+    come from the coarse grid of compute_forces, each exactly once (direct sum)."""
+    rng = np.random.default_rng(3)
+    n = 1200
+    pos = rng.random((n, 3)) * np.array([1.0, 0.5, 1.0])
+    pos[:4, 1] = 0.7 + 0.1 * rng.random(4)
+    prm = SPHParams(dim=3, n_ngb=32.0)
+    p = Particles(
+        pos,
+        rng.standard_normal((n, 3)),
+        np.full(n, 1.0 / n),
+        np.ones(n),
+        np.full(n, 0.15),
+        np.arange(1, n + 1),
+    )
+    compute_forces(p, prm)
+    assert np.count_nonzero(p.H > 2.0 * np.quantile(p.H, 0.99)) == 4
+    acc, dA, _ = direct(p, prm, p.f_grad, p.balsara)
+    np.testing.assert_allclose(p.acc, acc, atol=1e-10 * np.abs(acc).max())
+    np.testing.assert_allclose(p.dthermal, dA, atol=1e-10 * np.abs(dA).max())
