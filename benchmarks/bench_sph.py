@@ -5,9 +5,10 @@ rho = 1, A = 1, N_ngb = 48), best of ``--repeat`` after warm-ups on a small box:
 
 1. µs per particle-update of one full ``kdk_step`` (drift, densities with the h iteration,
    forces, kicks; dt from ``courant_step``) on 1 and 2 numba threads, and the neighbour counts;
-2. where the time goes (most threads): the ``CellGrid`` builds, ``compute_density`` and
-   ``force_loop`` calls inside ``kdk_step`` (timed by wrapping them for a few steps), and a
-   separate ``compute_density`` started from converged H;
+2. where the time goes (most threads): the ``CellGrid`` build of the cell sort,
+   ``compute_density`` and ``force_loop`` inside ``kdk_step`` (timed by wrapping them for a
+   few steps), a separate ``compute_density`` started from converged H, and the neighbour
+   search alone (the cell ranges and candidate gather that both loops run per particle);
 3. bytes per particle: the slope of the peak RSS of fresh subprocesses (this script with
    ``--memory-probe N``) that build an N^3 box and step it once, at N = n/2 and n.
 
@@ -34,18 +35,18 @@ import numpy as np
 from hydrotools.cooling import uvb_from_name
 from hydrotools.cooling.tables import build_table, log_grid
 from hydrotools.io.datasets import write_dataset
-from hydrotools.sph import density, forces, integrate
-from hydrotools.sph.density import compute_density
+from hydrotools.sph import forces, integrate
+from hydrotools.sph.density import cell_size_for, compute_density
 from hydrotools.sph.ics import cubic_lattice
 from hydrotools.sph.integrate import Particles, SPHParams, compute_forces, courant_step, kdk_step
+from hydrotools.sph.neighbours import ROWS, CellGrid, gather, neighbour_ranges
 
 PRM = SPHParams(dim=3, box=(1.0, 1.0, 1.0), n_ngb=48.0)
 REFERENCE = "SWIFT (GADGET-2 scheme, C + SIMD): 3.4 µs per particle-update per core"
 TARGETS = "targets: <= 3.5 µs/particle-update per core, <= 600 bytes/particle"
 PARTS = (  # (module, attribute, label) of the calls timed inside kdk_step
-    (density, "CellGrid", "(a) CellGrid in compute_density"),
-    (integrate, "CellGrid", "(a) CellGrid in compute_forces"),
-    (integrate, "compute_density", "(b) compute_density (its CellGrid incl.)"),
+    (integrate, "CellGrid", "(a) CellGrid (cell sort after the drift)"),
+    (integrate, "compute_density", "(b) compute_density (h iteration)"),
     (forces, "force_loop", "(c) force_loop"),
 )
 RSS_UNIT = 1 if sys.platform == "darwin" else 1024  # ru_maxrss is in bytes on macOS, else KiB
@@ -122,17 +123,60 @@ def bench_parts(p: Particles, repeat: int) -> None:
             log["full kdk_step"] = best_time(step(p), 1)
         best = min(best, log, key=lambda d: d["full kdk_step"])
     best = dict(sorted(best.items()))
-    inner = ("(b)", "(c)", "(a) CellGrid in compute_forces")
-    best["rest (full - (a) in forces - (b) - (c))"] = best["full kdk_step"] - sum(
-        x for k, x in best.items() if k.startswith(inner)
+    best["rest (full - (a) - (b) - (c))"] = best["full kdk_step"] - sum(
+        x for k, x in best.items() if k.startswith(("(a)", "(b)", "(c)"))
     )
     args = (PRM.n_ngb, PRM.kernel, 3, PRM.lo, PRM.length, PRM.periodic)
     call = functools.partial(compute_density, p.pos, p.vel, p.mass, p.H, *args)
     best["(b') compute_density from converged H"] = best_time(call, repeat)
+    grid = CellGrid(p.pos, 3, PRM.lo, PRM.length, PRM.periodic, cell_size_for(p.H))
+    cell_pos = p.pos[grid.order]
+    found = np.zeros(p.n, dtype=np.int64)
+
+    def search() -> None:
+        search_only(
+            p.pos,
+            cell_pos,
+            p.H,
+            grid.lo,
+            grid.cell_len,
+            grid.ncell,
+            grid.length,
+            grid.order,
+            grid.cell_start,
+            found,
+        )
+
+    search()
+    best["(d) neighbour search alone, within 1.05 H"] = best_time(search, repeat)
     print(f"breakdown on {numba.get_num_threads()} threads, best of {repeat} steps")
     print(f"{'part':<44}{'µs/particle':>12}{'of step':>9}")
     for name, t in best.items():
         print(f"{name:<44}{t / p.n * 1e6:>12.3f}{t / best['full kdk_step']:>9.0%}")
+
+
+@numba.njit(parallel=True, cache=True)
+def search_only(pos, cell_pos, H, lo, cell_len, ncell, length, order, start, found):
+    """The neighbour search of the density loop alone: cell ranges and candidate gather
+    within 1.05 H for every particle (``found``: the neighbours kept)."""
+    n = pos.shape[0]
+    for chunk in numba.prange((n + 63) // 64):
+        cj = np.empty(1024, dtype=np.int64)
+        cr2 = np.empty(1024)
+        sep = np.empty((1024, 3))
+        rows = np.empty((ROWS, 2), dtype=np.int64)
+        shifts = np.empty((ROWS, 3))
+        for i in range(chunk * 64, min(n, chunk * 64 + 64)):
+            xi = (pos[i, 0], pos[i, 1], pos[i, 2])
+            R = 1.05 * H[i]
+            rows, shifts, k, need, exact = neighbour_ranges(
+                xi, R, lo, cell_len, ncell, length, True, start, rows, shifts
+            )
+            if need > cj.shape[0]:
+                cj = np.empty(2 * need, dtype=np.int64)
+                cr2 = np.empty(2 * need)
+                sep = np.empty((2 * need, 3))
+            found[i] = gather(xi, R, rows, shifts, k, exact, cell_pos, order, length, cj, cr2, sep)
 
 
 def bench_physics(n: int, repeat: int, table: Path) -> None:

@@ -205,6 +205,7 @@ def compute_density(
     periodic: bool,
     source_mass: np.ndarray | None = None,
     targets: np.ndarray | None = None,
+    grid: CellGrid | None = None,
 ) -> dict[str, np.ndarray]:
     """Densities, smoothing lengths and grad-h factors of all particles.
 
@@ -227,6 +228,8 @@ def compute_density(
     targets : numpy.ndarray of int, optional
         Only these particles are solved for (default: all); the others keep the ``H`` given
         and get zeros (individual time steps: the active particles).
+    grid : CellGrid, optional
+        The cells of ``pos`` to search (built with :func:`cell_size_for` when not given).
 
     Returns
     -------
@@ -244,7 +247,8 @@ def compute_density(
     n_found = np.zeros(n, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
     half_box = 0.5 * float(np.min(length[:dim])) * (1 - 1e-12) if periodic else np.inf
-    grid = CellGrid(pos, dim, lo, length, periodic, min(cell_size_for(H), half_box))
+    if grid is None:
+        grid = CellGrid(pos, dim, lo, length, periodic, min(cell_size_for(H), half_box))
     density_loop(
         pos,
         pos[grid.order],

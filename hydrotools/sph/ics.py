@@ -207,8 +207,7 @@ def make_glass(
         p.vel = (p.vel + p.acc * dt) * np.exp(-dt / t_damp)
         p.pos = p.pos + p.vel * dt
         wrap(p.pos, params)
-        sort_by_cell(p, params)
-        compute_forces(p, params)
+        compute_forces(p, params, grid=sort_by_cell(p, params))
         if progress is not None:
             progress(k + 1)
     p.vel[:] = 0.0

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numba
 import numpy as np
 
 from hydrotools.errors import InputError
@@ -125,11 +126,13 @@ class Particles:
         return self.mass.size
 
     def reorder(self, perm: np.ndarray) -> None:
-        """Permute every per-particle array by the index array ``perm`` (in place)."""
+        """Replace every per-particle array by its rows ``perm`` (an index array: a
+        permutation, or a subset that drops particles), in place."""
         for f in dataclasses.fields(self):
             arr = getattr(self, f.name)
             if isinstance(arr, np.ndarray):
-                setattr(self, f.name, arr[perm])
+                rows = _take(arr.reshape(arr.shape[0], -1), perm)
+                setattr(self, f.name, rows.reshape((perm.size, *arr.shape[1:])))
 
     def check(self, params: SPHParams) -> None:
         """Refuse NaN or non-positive masses, NaN positions, particles outside a periodic box."""
@@ -187,8 +190,9 @@ def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
     return lo, length
 
 
-def sort_by_cell(p: Particles, params: SPHParams) -> None:
-    """Store the particles in the order of the cells they lie in (in place).
+def sort_by_cell(p: Particles, params: SPHParams) -> CellGrid:
+    """Store the particles in the order of the cells they lie in (in place) and return those
+    cells (for :func:`compute_forces` at these positions).
 
     Neighbours are then near each other in memory: on the 64^3 benchmark box a step takes
     ~2.5x longer with the particles in random order (as a glass leaves them) than sorted.
@@ -196,6 +200,8 @@ def sort_by_cell(p: Particles, params: SPHParams) -> None:
     lo, length = domain(p, params)
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
     p.reorder(grid.order)
+    grid.order = np.arange(p.n)
+    return grid
 
 
 def search_radii(grid: CellGrid, H: np.ndarray, H_cut: float) -> np.ndarray:
@@ -232,13 +238,16 @@ def compute_forces(
     vel: np.ndarray | None = None,
     thermal: np.ndarray | None = None,
     active: np.ndarray | None = None,
+    grid: CellGrid | None = None,
 ) -> None:
     """Density, smoothing lengths, pressures and forces at the current positions (in place).
 
     ``vel`` and ``thermal`` are the predicted values to use (default: the particles' own).
     With ``active`` (indices; individual time steps) only those particles get a new density,
     H, Balsara factor and force; the others keep theirs (their pressure and sound speed follow
-    ``thermal`` and their stored density) and act as neighbours.
+    ``thermal`` and their stored density) and act as neighbours. ``grid``: the cells of the
+    current positions (:func:`sort_by_cell`), built here when not given; the density and the
+    force loops both search them.
     """
     vel = p.vel if vel is None else vel
     thermal = p.thermal if thermal is None else thermal
@@ -247,6 +256,8 @@ def compute_forces(
     # still that of the gas around them)
     decoupled = p.decoupled()
     src = p.mass if decoupled is None else np.where(decoupled, 0.0, p.mass)
+    if grid is None:
+        grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
     dens = compute_density(
         p.pos,
         vel,
@@ -260,6 +271,7 @@ def compute_forces(
         params.periodic,
         source_mass=src,
         targets=active,
+        grid=grid,
     )
     sel = slice(None) if active is None else active
     fields = ("rho", "n_ngb", "f_grad", "div_v")
@@ -280,7 +292,6 @@ def compute_forces(
     # the max-filter of search_radii covers H up to twice the 99th percentile; the rarer
     # larger H (a hot bubble) are searched through a coarse grid of their own
     H_cut = min(float(p.H.max()), 2.0 * large_H(p.H))
-    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
     R_search = search_radii(grid, p.H, H_cut)
     big = np.nonzero(p.H > H_cut)[0]
     H_big = float(p.H[big].max()) if big.size else H_cut
@@ -344,22 +355,41 @@ def courant_step(p: Particles, params: SPHParams) -> float:
 def wrap(pos: np.ndarray, params: SPHParams) -> None:
     """Map positions (N, 3) into a periodic box in place (no-op for open boxes)."""
     if params.periodic:
-        d = params.dim
-        L = params.length[:d]
-        pos[:, :d] %= L
-        pos[:, :d] = np.where(pos[:, :d] >= L, 0.0, pos[:, :d])  # x % L can round up to L
+        _wrap(pos, params.dim, params.length)
 
 
-def drift(p: Particles, params: SPHParams, dt: float) -> None:
+@numba.njit(parallel=True, cache=True)
+def _wrap(pos, dim, length):
+    for i in numba.prange(pos.shape[0]):
+        for d in range(dim):
+            x = pos[i, d]
+            L = length[d]
+            if x < 0.0 or x >= L:
+                x = x + L if -L <= x < 0.0 else (x - L if L <= x < 2.0 * L else x % L)
+                pos[i, d] = 0.0 if x >= L else x  # x % L and x + L can round up to L
+
+
+@numba.njit(parallel=True, cache=True)
+def _take(arr, perm):
+    """arr[perm] for a 2-D array, rows copied in parallel."""
+    out = np.empty((perm.size, arr.shape[1]), dtype=arr.dtype)
+    for i in numba.prange(perm.size):
+        for k in range(arr.shape[1]):
+            out[i, k] = arr[perm[i], k]
+    return out
+
+
+def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid:
     """Move every particle by v dt, predict rho and H from the continuity equation
     (d ln rho/dt = -div v, H ~ rho^(-1/d), the change capped at 20% in H per drift) so the
-    density solve starts near its answer, and keep the particles in cell order."""
+    density solve starts near its answer, and keep the particles in cell order; returns the
+    cells (:func:`sort_by_cell`)."""
     p.pos = p.pos + p.vel * dt
     wrap(p.pos, params)
     growth = np.clip(p.div_v * dt, -0.2 * params.dim, 0.2 * params.dim)
     p.rho = p.rho * np.exp(-growth)
     p.H = p.H * np.exp(growth / params.dim)
-    sort_by_cell(p, params)
+    return sort_by_cell(p, params)
 
 
 def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
@@ -370,10 +400,10 @@ def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
     half = 0.5 * dt
     p.vel = p.vel + p.acc * half
     p.thermal = p.thermal + p.dthermal * half
-    drift(p, params, dt)
+    grid = drift(p, params, dt)
     vel_pred = p.vel + p.acc * half
     thermal_pred = p.thermal + p.dthermal * half
-    compute_forces(p, params, vel_pred, thermal_pred)
+    compute_forces(p, params, vel_pred, thermal_pred, grid=grid)
     p.vel = p.vel + p.acc * half
     p.thermal = p.thermal + p.dthermal * half
     p.time += dt

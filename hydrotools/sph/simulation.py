@@ -383,8 +383,7 @@ def run(
     totals = {k: float(rows[-1].get(k, 0.0)) if rows else 0.0 for k in CUMULATIVE}
     next_id = int(max(p.ids.max(), stars.ids.max() if stars.n else 0)) + 1
     if p.acc is None:  # fresh start (or a snapshot without the force state)
-        sort_by_cell(p, prm)
-        compute_forces(p, prm)
+        compute_forces(p, prm, grid=sort_by_cell(p, prm))
         if cfg.problem == "box" and not resume:
             # start at exactly T0: the energy of the SPH density, not of the nominal one
             _, u0 = box_state(cfg)

@@ -167,12 +167,12 @@ def advance(
         ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
         nxt = int(ends.min())
         dt_sys = (nxt - now) * tick
-        drift(p, prm, dt_sys)
+        grid = drift(p, prm, dt_sys)
         now = nxt
         p.time = t0 + now * tick if now < total else t_end
         ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
         active = np.nonzero(ends == now)[0]
-        updated = _close_and_reopen(p, prm, active, now, tick, span, ends)
+        updated = _close_and_reopen(p, prm, active, now, tick, span, ends, grid)
         steps += 1
         if on_step is not None:
             on_step(dt_sys, updated)
@@ -196,11 +196,12 @@ def _predicted(p: Particles, now: int, tick: float) -> tuple[np.ndarray, np.ndar
     return p.vel + p.acc * lag[:, None], p.thermal + p.dthermal * lag
 
 
-def _close_and_reopen(p, prm, active, now, tick, span, ends) -> int:
+def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
     """Forces, closing and opening kicks of the active particles at the tick ``now`` (and of
-    the neighbours the limiter wakes); returns how many particles got new forces."""
+    the neighbours the limiter wakes; ``grid``: the cells of the positions); returns how many
+    particles got new forces."""
     vel, thermal = _predicted(p, now, tick)
-    compute_forces(p, prm, vel, thermal, active=active)
+    compute_forces(p, prm, vel, thermal, active=active, grid=grid)
     _kick(p, p.time_bin[active], active, tick, 0.5)  # closing half kick
     if now == 1 << MAX_BIN:
         return active.size
@@ -224,7 +225,7 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends) -> int:
     lag = 0.5 * done
     vel[woken] = p.vel[woken] + p.acc[woken] * lag[:, None]
     thermal[woken] = p.thermal[woken] + p.dthermal[woken] * lag
-    compute_forces(p, prm, vel, thermal, active=woken)
+    compute_forces(p, prm, vel, thermal, active=woken, grid=grid)
     p.vel[woken] += p.acc[woken] * (0.5 * done)[:, None]
     p.thermal[woken] += p.dthermal[woken] * 0.5 * done
     bins_w = _courant_bins(p, prm, woken, span)

@@ -193,7 +193,9 @@ def test_wind_box_launches_eta_times_the_stellar_mass(tmp_path):
     )
     _, _, ds = _run(tmp_path, "wind", spec)
     c = box_checks(ds)
-    assert float(ds["n_wind_launches"][-1]) > 20
+    # ~27 launches expected (eta x stellar mass / gas particle mass): enough for the ratio
+    # test to mean something; the floor sits 3 sigma (Poisson) below that
+    assert float(ds["n_wind_launches"][-1]) > 27 - 3 * 27**0.5
     assert abs(c["wind_ratio_sigma"]) < 3.0, c
 
 
