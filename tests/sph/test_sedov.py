@@ -42,7 +42,7 @@ def test_small_sedov_conserves_and_expands(tmp_path):
 
 def test_as_good_as_swift_at_the_same_resolution(tmp_path):
     """SWIFT (GADGET-2 scheme) 16^3 Sedov at t = 0.05 against ours, both against the exact
-    solution: measured L1(rho) 0.328 (SWIFT) and 0.282 (ours), peak density 1.50 and 1.57."""
+    solution: measured L1(rho) 0.328 (SWIFT) and 0.282 (ours), peak density 1.54 and 1.59."""
     path = SHARED / "swift_sedov16_t0.05.hdf5"
     if not path.exists():
         pytest.skip("shared SWIFT snapshot not available")
@@ -51,21 +51,44 @@ def test_as_good_as_swift_at_the_same_resolution(tmp_path):
     ours, _ = sedov(tmp_path, 16)
     assert ours["L1"]["rho"] < 1.1 * swift["L1"]["rho"]
     assert ours["peak_density"] == pytest.approx(swift["peak_density"], rel=0.15)
-    assert ours["peak_radius"] == pytest.approx(swift["peak_radius"], abs=1.5 / 16)
+    # the same scheme places the smoothed shell at the same radius: measured 0.3207 (ours,
+    # E kernel-weighted) vs 0.3208 (SWIFT, E in the 7 central particles); 1% is a third of the
+    # radius change from 16^3 to 32^3 and would show any difference of scheme
+    assert ours["peak_radius"] == pytest.approx(swift["peak_radius"], rel=0.01)
+
+
+@pytest.fixture(scope="module")
+def sedov_32_64(tmp_path_factory):
+    """The 32^3 and 64^3 lattice runs (global steps) to t = 0.05."""
+    return {n: sedov(tmp_path_factory.mktemp(f"sedov{n}"), n) for n in (32, 64)}
+
+
+@pytest.mark.slow
+def test_sedov_64_converges_to_the_similarity_solution(sedov_32_64):
+    """The density peak of the smoothed shell lies a fixed fraction of H inside the shock, so
+    its offset halves when the resolution doubles (measured on lattices: -7.7%, -4.4%, -2.2%
+    at 16^3, 32^3, 64^3; from a 64^3 glass -2.4% with global steps, -2.2% with individual
+    ones). The peak density reaches the issue's 2.7 (measured 2.98) and energy holds to 0.5%
+    (measured 0.41%)."""
+    (r32, _), (r64, diag) = sedov_32_64[32], sedov_32_64[64]
+    err = {n: sedov_32_64[n][0]["peak_radius"] / 0.34747 - 1 for n in (32, 64)}
+    assert -0.03 < err[64] < 0.0
+    assert abs(err[64]) < 0.6 * abs(err[32])  # first order: 0.5 (measured 0.50)
+    assert r64["peak_density"] >= 2.7 > r32["peak_density"]
+    E = diag["total_energy"].values
+    assert abs(E[-1] / E[0] - 1) < 5e-3
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 4 target not met: the density peak lies 2.4% inside the analytic radius at "
-    "64^3 from a glass (peak density 2.91, 52 particles ahead of the shell); SWIFT -0.7%",
+    reason="issue 4 target not met: the density peak lies 2.2% inside the analytic radius at "
+    "64^3 (lattice; 2.2-2.4% from a glass). SWIFT's quoted -0.7% is the centre 0.345 of its "
+    "plot's 0.01-wide bin [0.34, 0.35]; at 16^3 SWIFT's own snapshot peaks where ours does",
 )
-def test_sedov_64(tmp_path):
-    res, diag = sedov(tmp_path, 64)
+def test_sedov_64_peak_within_one_percent(sedov_32_64):
+    res, _ = sedov_32_64[64]
     assert res["peak_radius"] == pytest.approx(0.34747, rel=0.01)
-    assert res["peak_density"] >= 2.7
-    E = diag["total_energy"].values
-    assert abs(E[-1] / E[0] - 1) < 5e-3
 
 
 def test_glass_start_cures_particles_running_ahead(tmp_path):
