@@ -39,15 +39,16 @@ SEARCH_MARGIN = 1.05
 
 
 @numba.njit(inline="always", **_JIT)
-def _mass_sums(h, m, cj, cr, mass, kernel, dim):
-    """rho(h) = sum_j m_j W(r_ij, h) and d rho/dh over the candidates (W vanishes beyond h)."""
+def _mass_sums(h, m, cm, cr, kernel, dim):
+    """rho(h) = sum_j m_j W(r_ij, h) and d rho/dh over the candidates (masses ``cm``,
+    distances ``cr``; W vanishes beyond h)."""
     inv = 1.0 / h
     s_w = 0.0
     s_h = 0.0
     for k in range(m):
         q = cr[k] * inv
         w, dw = w_dw(kernel, dim, q)
-        mj = mass[cj[k]]
+        mj = cm[k]
         s_w += mj * w
         s_h += mj * (dim * w + q * dw)
     norm = sigma(kernel, dim) * inv**dim
@@ -95,6 +96,7 @@ def density_loop(
     for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
         cj = np.empty(512, dtype=np.int64)
         cr = np.empty(512)
+        cm = np.empty(512)
         sep = np.empty((512, 3))
         rows = np.empty((ROWS, 2), dtype=np.int64)
         shifts = np.empty((ROWS, 3))
@@ -118,13 +120,15 @@ def density_loop(
                     if need > cj.shape[0]:
                         cj = np.empty(2 * need, dtype=np.int64)
                         cr = np.empty(2 * need)
+                        cm = np.empty(2 * need)
                         sep = np.empty((2 * need, 3))
                     m = gather(
                         xi, R, rows, shifts, k_rows, exact, cell_pos, order, length, cj, cr, sep
                     )
-                    for k in range(m):
+                    for k in range(m):  # distances, and the masses side by side for the sums
                         cr[k] = np.sqrt(cr[k])
-                r, dr = _mass_sums(h, m, cj, cr, m_src, kernel, dim)
+                        cm[k] = m_src[cj[k]]
+                r, dr = _mass_sums(h, m, cm, cr, kernel, dim)
                 g = V * h**dim * r - target
                 dg = V * (dim * h ** (dim - 1) * r + h**dim * dr)
                 if g < 0.0:
@@ -149,28 +153,27 @@ def density_loop(
             status[i] = st
             if st != OK:
                 continue
-            # velocity divergence and curl at the accepted h
+            # velocity divergence and curl at the accepted h, without a branch: w'(q) is
+            # exactly zero at q = 0 and beyond q = 1, so those candidates add zeros
             inv = 1.0 / h
             dv = cx = cy = cz = 0.0
             k_in = 0
             for k in range(m):
-                if cr[k] < h:
-                    k_in += 1
-                    if cr[k] > 0.0:
-                        rr = cr[k]
-                        _, dw = w_dw(kernel, dim, rr * inv)
-                        j = cj[k]
-                        gfac = m_src[j] * dw / rr  # grad_i W = dW/dr (x_i - x_j) / r
-                        vx = vel[i, 0] - vel[j, 0]
-                        vy = vel[i, 1] - vel[j, 1]
-                        vz = vel[i, 2] - vel[j, 2]
-                        dx = sep[k, 0]
-                        dy = sep[k, 1]
-                        dz = sep[k, 2]
-                        dv += gfac * (vx * dx + vy * dy + vz * dz)
-                        cx += gfac * (vy * dz - vz * dy)
-                        cy += gfac * (vz * dx - vx * dz)
-                        cz += gfac * (vx * dy - vy * dx)
+                rr = cr[k]
+                k_in += rr < h
+                _, dw = w_dw(kernel, dim, rr * inv)
+                j = cj[k]
+                gfac = cm[k] * dw / max(rr, 1e-300)  # grad_i W = dW/dr (x_i - x_j) / r
+                vx = vel[i, 0] - vel[j, 0]
+                vy = vel[i, 1] - vel[j, 1]
+                vz = vel[i, 2] - vel[j, 2]
+                dx = sep[k, 0]
+                dy = sep[k, 1]
+                dz = sep[k, 2]
+                dv += gfac * (vx * dx + vy * dy + vz * dz)
+                cx += gfac * (vy * dz - vz * dy)
+                cy += gfac * (vz * dx - vx * dz)
+                cz += gfac * (vx * dy - vy * dx)
             dnorm = sigma(kernel, dim) * inv ** (dim + 1)  # dW/dr = dnorm w'(q)
             rho[i] = r
             f_grad[i] = 1.0 / (1.0 + h * dr / (dim * r))
