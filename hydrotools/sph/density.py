@@ -183,9 +183,11 @@ def density_loop(
 
 
 def large_H(H: np.ndarray) -> float:
-    """The 99th percentile of the support radii: cells are sized from it, and the rare
-    particles above it are searched through a coarser grid in the force loop."""
-    return float(np.quantile(H, 0.99))
+    """The 99th percentile of the support radii (of every k-th particle, k such that at most
+    65,536 are sorted: the value only sizes cells and sets which H take the coarse grid, so
+    it need not be exact): cells are sized from it, and the rare particles above it are
+    searched through a coarser grid in the force loop."""
+    return float(np.quantile(H[:: max(1, -(-H.size // 65536))], 0.99))
 
 
 def cell_size_for(H: np.ndarray) -> float:
@@ -254,7 +256,7 @@ def compute_density(
         grid = CellGrid(pos, dim, lo, length, periodic, min(cell_size_for(H), half_box))
     density_loop(
         pos,
-        pos[grid.order],
+        grid.cell_positions(pos),
         vel,
         mass,
         mass if source_mass is None else source_mass,

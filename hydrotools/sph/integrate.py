@@ -201,6 +201,7 @@ def sort_by_cell(p: Particles, params: SPHParams) -> CellGrid:
     grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
     p.reorder(grid.order)
     grid.order = np.arange(p.n)
+    grid.sorted = True
     return grid
 
 
@@ -214,22 +215,36 @@ def search_radii(grid: CellGrid, H: np.ndarray, H_cut: float) -> np.ndarray:
     """
     from scipy.ndimage import maximum_filter
 
-    counts = np.diff(grid.cell_start)
-    n_cells = counts.size
-    sorted_H = np.minimum(H[grid.order], H_cut)
-    hmax = np.zeros(n_cells)
-    filled = counts > 0
-    hmax[filled] = np.maximum.reduceat(sorted_H, grid.cell_start[:-1][filled])
+    hmax = np.empty(grid.cell_start.size - 1)
+    _cell_max(H, H_cut, grid.order, grid.cell_start, hmax)
     k = np.where(grid.ncell > 1, np.ceil(H_cut / grid.cell_len).astype(np.int64), 0)
     reach = maximum_filter(
         hmax.reshape(tuple(grid.ncell)),
         size=tuple(2 * k + 1),
         mode="wrap" if grid.periodic else "constant",
     ).ravel()
-    cell_of = np.repeat(np.arange(n_cells), counts)  # the cell of each sorted slot
     R = np.empty(H.size)
-    R[grid.order] = np.maximum(H[grid.order], reach[cell_of])
+    _at_least_reach(H, reach, grid.order, grid.cell_start, R)
     return R
+
+
+@numba.njit(parallel=True, cache=True)
+def _cell_max(H, H_cut, order, start, out):
+    """out[c] = the largest min(H, H_cut) in cell c (0 in empty cells)."""
+    for c in numba.prange(out.size):
+        m = 0.0
+        for s in range(start[c], start[c + 1]):
+            m = max(m, min(H[order[s]], H_cut))
+        out[c] = m
+
+
+@numba.njit(parallel=True, cache=True)
+def _at_least_reach(H, reach, order, start, R):
+    """R_i = max(H_i, reach[c]) for the particles i of each cell c."""
+    for c in numba.prange(reach.size):
+        for s in range(start[c], start[c + 1]):
+            i = order[s]
+            R[i] = max(H[i], reach[c])
 
 
 def compute_forces(
@@ -303,7 +318,7 @@ def compute_forces(
         p.v_sig = np.zeros(p.n)
     F.force_loop(
         p.pos,
-        p.pos[grid.order],
+        grid.cell_positions(p.pos),
         vel,
         src,
         p.H,
@@ -412,23 +427,50 @@ def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
 def conserved(p: Particles, params: SPHParams) -> dict[str, float]:
     """Total mass, momentum (3), angular momentum (3, about the box centre), kinetic, thermal
     and total energy."""
-    m = p.mass
-    u = internal_energy(p, params)
-    centre = 0.5 * params.length
-    r = p.pos - centre
-    mom = (m[:, None] * p.vel).sum(axis=0)
-    ang = (m[:, None] * np.cross(r, p.vel)).sum(axis=0)
-    kin = 0.5 * float(np.sum(m * (p.vel**2).sum(axis=1)))
-    th = float(np.sum(m * u))
+    entropy = params.formulation == F.ENTROPY
+    parts = _conserved_parts(
+        p.pos, p.vel, p.mass, p.thermal, p.rho, 0.5 * params.length, params.gamma, entropy
+    )
+    tot = parts.sum(axis=0)  # the chunks in a fixed order: the same sums on any thread count
+    kin, th = float(tot[7]), float(tot[8])
     return {
-        "mass": float(m.sum()),
-        "momentum_x": float(mom[0]),
-        "momentum_y": float(mom[1]),
-        "momentum_z": float(mom[2]),
-        "angular_momentum_x": float(ang[0]),
-        "angular_momentum_y": float(ang[1]),
-        "angular_momentum_z": float(ang[2]),
+        "mass": float(tot[0]),
+        "momentum_x": float(tot[1]),
+        "momentum_y": float(tot[2]),
+        "momentum_z": float(tot[3]),
+        "angular_momentum_x": float(tot[4]),
+        "angular_momentum_y": float(tot[5]),
+        "angular_momentum_z": float(tot[6]),
         "kinetic_energy": kin,
         "thermal_energy": th,
         "total_energy": kin + th,
     }
+
+
+#: particles per partial sum of :func:`_conserved_parts`
+_SUM_CHUNK = 4096
+
+
+@numba.njit(parallel=True, cache=True)
+def _conserved_parts(pos, vel, mass, thermal, rho, centre, gamma, entropy):
+    """Partial sums per chunk of ``_SUM_CHUNK`` particles of m, m v (3), m r x v (3, r from
+    ``centre``), m v^2 / 2 and m u (u = A rho^(gamma-1) / (gamma-1) for the entropy)."""
+    n = mass.size
+    n_chunks = (n + _SUM_CHUNK - 1) // _SUM_CHUNK
+    out = np.zeros((n_chunks, 9))
+    for c in numba.prange(n_chunks):
+        for i in range(c * _SUM_CHUNK, min(n, (c + 1) * _SUM_CHUNK)):
+            m = mass[i]
+            vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
+            rx, ry, rz = pos[i, 0] - centre[0], pos[i, 1] - centre[1], pos[i, 2] - centre[2]
+            u = thermal[i] * rho[i] ** (gamma - 1.0) / (gamma - 1.0) if entropy else thermal[i]
+            out[c, 0] += m
+            out[c, 1] += m * vx
+            out[c, 2] += m * vy
+            out[c, 3] += m * vz
+            out[c, 4] += m * (ry * vz - rz * vy)
+            out[c, 5] += m * (rz * vx - rx * vz)
+            out[c, 6] += m * (rx * vy - ry * vx)
+            out[c, 7] += 0.5 * m * (vx * vx + vy * vy + vz * vz)
+            out[c, 8] += m * u
+    return out

@@ -52,6 +52,12 @@ class CellGrid:
         self.periodic = bool(periodic)
         self.dim = dim
         self.order, self.cell_start = _bin(pos, self.lo, self.cell_len, ncell)
+        #: whether the particles are stored in cell order (``order`` is 0, 1, ..., N-1)
+        self.sorted = False
+
+    def cell_positions(self, pos: np.ndarray) -> np.ndarray:
+        """The positions (N, 3) in the order of the cells (``pos`` itself when sorted)."""
+        return pos if self.sorted else pos[self.order]
 
 
 @numba.njit(inline="always", **_JIT)

@@ -95,11 +95,15 @@ def _align(b: np.ndarray, now: int) -> np.ndarray:
     return b
 
 
-def _limit(p: Particles, prm: SPHParams, idx: np.ndarray, bins: np.ndarray) -> np.ndarray:
+def _limit(
+    p: Particles, prm: SPHParams, idx: np.ndarray, bins: np.ndarray, grid: CellGrid | None = None
+) -> np.ndarray:
     """Apply the limiter to the new bins ``bins`` of the particles ``idx``: raise them to the
-    neighbours' largest bin minus LIMIT; return the mask of the particles to wake."""
-    lo, length = domain(p, prm)
-    grid = CellGrid(p.pos, prm.dim, lo, length, prm.periodic, cell_size_for(p.H))
+    neighbours' largest bin minus LIMIT; return the mask of the particles to wake. ``grid``:
+    the cells of the current positions (built when not given)."""
+    if grid is None:
+        lo, length = domain(p, prm)
+        grid = CellGrid(p.pos, prm.dim, lo, length, prm.periodic, cell_size_for(p.H))
     all_bins = p.time_bin.copy()
     all_bins[idx] = bins
     out = np.zeros(p.n, dtype=np.int64)
@@ -191,9 +195,21 @@ def _kick(p: Particles, bins: np.ndarray, idx: np.ndarray, tick: float, frac: fl
 def _predicted(p: Particles, now: int, tick: float) -> tuple[np.ndarray, np.ndarray]:
     """Velocities and thermal variables of every particle predicted to the tick ``now``
     from the middle of its current step (the half-step values of the KDK scheme)."""
-    mid = p.step_start + 0.5 * (2.0 ** (MAX_BIN - p.time_bin))
-    lag = (now - mid) * tick
-    return p.vel + p.acc * lag[:, None], p.thermal + p.dthermal * lag
+    vel = np.empty_like(p.vel)
+    thermal = np.empty_like(p.thermal)
+    _predict(p.vel, p.acc, p.thermal, p.dthermal, p.step_start, p.time_bin, now, tick, vel, thermal)
+    return vel, thermal
+
+
+@numba.njit(parallel=True, cache=True)
+def _predict(vel, acc, thermal, dthermal, step_start, time_bin, now, tick, out_vel, out_thermal):
+    """v + a lag and A + dA/dt lag, lag = now - the middle of each particle's step [ticks]."""
+    for i in numba.prange(vel.shape[0]):
+        mid = step_start[i] + 0.5 * 2.0 ** (MAX_BIN - time_bin[i])
+        lag = (now - mid) * tick
+        for d in range(3):
+            out_vel[i, d] = vel[i, d] + acc[i, d] * lag
+        out_thermal[i] = thermal[i] + dthermal[i] * lag
 
 
 def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
@@ -206,7 +222,7 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
     if now == 1 << MAX_BIN:
         return active.size
     bins = _align(_courant_bins(p, prm, active, span), now)
-    wake = _limit(p, prm, active, bins)
+    wake = _limit(p, prm, active, bins, grid)
     bins = _align(bins, now)
     p.time_bin[active] = bins
     p.step_start[active] = now
@@ -229,7 +245,7 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
     p.vel[woken] += p.acc[woken] * (0.5 * done)[:, None]
     p.thermal[woken] += p.dthermal[woken] * 0.5 * done
     bins_w = _courant_bins(p, prm, woken, span)
-    _limit(p, prm, woken, bins_w)  # at least the waking neighbour's bin - LIMIT
+    _limit(p, prm, woken, bins_w, grid)  # at least the waking neighbour's bin - LIMIT
     bins_w = _align(bins_w, now)
     p.time_bin[woken] = bins_w
     p.step_start[woken] = now
