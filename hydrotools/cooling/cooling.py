@@ -17,8 +17,8 @@ as 4 m_p, as in Katz96 and GADGET), so that
     mu = (1 + 4y) / (1 + y + x_e),      u = k T / ((gamma - 1) mu m_p).
 
 ``temperature_from_u`` inverts the second relation with mu iterated self-consistently: it
-solves ``T (1 + y + x_e(T)) = U`` (monotonic in T) by the Illinois variant of regula falsi on
-ln T inside the bracket ``[U / (2 + 3y), U / (1 + y)]`` that the bounds on x_e give.
+solves ``T (1 + y + x_e(T)) = U`` (monotonic in T) by regula falsi with the Anderson-Bjorck
+modification on ln T inside the bracket ``[U / (2 + 3y), U / (1 + y)]`` that the bounds on x_e give.
 """
 
 import numba
@@ -244,7 +244,7 @@ def temperature_from_u_with(nH, u, x_guess, table, params, lookup):
             return T_max, xb, 2
         return np.exp(b), xb, 0
     xe = xb
-    # Illinois: b is the newest iterate, [a, b] always brackets the root
+    # regula falsi (Anderson-Bjorck): b is the newest iterate, [a, b] always brackets the root
     for _ in range(MAX_ITER_T):
         c = (a * fb - b * fa) / (fb - fa)
         _, xc, it = _xe_state(nH, np.exp(c), xe, table, params, lookup)
@@ -256,8 +256,9 @@ def temperature_from_u_with(nH, u, x_guess, table, params, lookup):
             return np.exp(c), xe, 0
         if (fc > 0.0) != (fb > 0.0):
             a, fa = b, fb
-        else:
-            fa *= 0.5
+        else:  # Anderson-Bjorck: scale the retained end by 1 - f_c / f_b (0.5 if that is <= 0)
+            m = 1.0 - fc / fb
+            fa *= m if m > 0.0 else 0.5
         b, fb = c, fc
         if abs(b - a) <= T_RTOL:
             return np.exp(c), xe, 0

@@ -41,7 +41,7 @@ def gas_at(tmp_path, T_values, model, nH=0.1):
 def test_cooling_recovers_the_temperatures_and_rates(tmp_path, model):
     gas, T = gas_at(tmp_path, [1.5e4, 1e5, 3e5, 1e6, 1e7], model)
     ds = cooling_per_particle(gas, model, chunk_size=100)
-    # T from u inverts u(T) of the same equilibrium (an Illinois iteration to 1e-10)
+    # T from u inverts u(T) of the same equilibrium (a regula falsi iteration to 1e-10)
     np.testing.assert_allclose(ds["T"].values, T, rtol=1e-8)
     np.testing.assert_allclose(ds["n_H"].values, 0.1, rtol=1e-12)
     net = model.net_cooling(0.1, T)
