@@ -40,5 +40,8 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_grid.py
 	$(BIN)/python benchmarks/bench_post.py
 
+## clean: the venv, results and caches, numba's compiled kernels included (numba does not
+## see edits to functions that a cached kernel calls from another file)
 clean:
 	rm -rf $(VENV) results .snakemake .pytest_cache .ruff_cache
+	find hydrotools benchmarks -name '*.nbi' -delete -o -name '*.nbc' -delete
