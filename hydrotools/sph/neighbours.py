@@ -3,11 +3,12 @@
 Positions are always stored as (N, 3) arrays; in 1-D and 2-D the unused coordinates are zero
 and those axes get a single cell, so one code path serves every dimension. Particles are
 counting-sorted by cell (``order``, ``cell_start``); a query of radius R visits the cells
-within R (the 3^d around its own when R is at most a cell), so cells can be sized by the
-typical smoothing length and the few particles with a much larger one still find all their
-neighbours. Periodic separations use the minimum image, which needs every search
-radius below half the box; along an axis with fewer than three cells the particles share one
-cell (the minimum image then covers the wrap).
+within R, row by row (:func:`neighbour_ranges`: each row of cells along the last axis is one
+contiguous range of the sort, cut to the cells the sphere reaches), so cells can be sized by
+the typical smoothing length and the few particles with a much larger one still find all
+their neighbours. Periodic separations come from each range's image shift, or from the
+minimum image where a search spans a whole axis; both need every search radius below half
+the box. Along an axis with fewer than three cells the particles share one cell.
 """
 
 import numba
