@@ -190,6 +190,12 @@ def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
     return lo, length
 
 
+def cell_grid(p: Particles, params: SPHParams) -> CellGrid:
+    """The cells of the particles' current positions, sized by :func:`cell_size_for`."""
+    lo, length = domain(p, params)
+    return CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+
+
 def sort_by_cell(p: Particles, params: SPHParams) -> CellGrid:
     """Store the particles in the order of the cells they lie in (in place) and return those
     cells (for :func:`compute_forces` at these positions).
@@ -197,8 +203,7 @@ def sort_by_cell(p: Particles, params: SPHParams) -> CellGrid:
     Neighbours are then near each other in memory: on the 64^3 benchmark box a step takes
     ~2.5x longer with the particles in random order (as a glass leaves them) than sorted.
     """
-    lo, length = domain(p, params)
-    grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+    grid = cell_grid(p, params)
     p.reorder(grid.order)
     grid.order = np.arange(p.n)
     grid.sorted = True
@@ -272,7 +277,7 @@ def compute_forces(
     decoupled = p.decoupled()
     src = p.mass if decoupled is None else np.where(decoupled, 0.0, p.mass)
     if grid is None:
-        grid = CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+        grid = cell_grid(p, params)
     dens = compute_density(
         p.pos,
         vel,

@@ -29,12 +29,12 @@ import numba
 import numpy as np
 
 from hydrotools.errors import ConvergenceError
-from hydrotools.sph.density import cell_size_for
+from hydrotools.sph.density import CHUNK
 from hydrotools.sph.integrate import (
     Particles,
     SPHParams,
+    cell_grid,
     compute_forces,
-    domain,
     drift,
 )
 from hydrotools.sph.neighbours import ROWS, CellGrid, neighbour_ranges, separation
@@ -51,24 +51,27 @@ def neighbour_bins(
 ):
     """For each target i: the largest bin among its neighbours (r < H_i) into ``out[i]``, and
     ``wake[j] = True`` for neighbours whose bin is below bins[i] - ``limit``."""
-    for t in numba.prange(targets.size):
-        i = targets[t]
+    n = targets.size
+    for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
         rows = np.empty((ROWS, 2), dtype=np.int64)
         shifts = np.empty((ROWS, 3))
-        rows, shifts, k_rows, _, _ = neighbour_ranges(
-            pos[i], H[i], lo, cell_len, ncell, length, periodic, start, rows, shifts
-        )
-        H2 = H[i] * H[i]
-        b_max = 0
-        for k in range(k_rows):
-            for s in range(rows[k, 0], rows[k, 1]):
-                j = order[s]
-                _, _, _, r2 = separation(pos[i], pos[j], length, periodic)
-                if r2 < H2:
-                    b_max = max(b_max, bins[j])
-                    if bins[j] < bins[i] - limit:
-                        wake[j] = True
-        out[i] = b_max
+        for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+            i = targets[t]
+            xi = (pos[i, 0], pos[i, 1], pos[i, 2])
+            rows, shifts, k_rows, _, _ = neighbour_ranges(
+                xi, H[i], lo, cell_len, ncell, length, periodic, start, rows, shifts
+            )
+            H2 = H[i] * H[i]
+            b_max = 0
+            for k in range(k_rows):
+                for s in range(rows[k, 0], rows[k, 1]):
+                    j = order[s]
+                    _, _, _, r2 = separation(xi, pos[j], length, periodic)
+                    if r2 < H2:
+                        b_max = max(b_max, bins[j])
+                        if bins[j] < bins[i] - limit:
+                            wake[j] = True
+            out[i] = b_max
 
 
 def _courant_bins(p: Particles, prm: SPHParams, idx: np.ndarray, span: float) -> np.ndarray:
@@ -102,8 +105,7 @@ def _limit(
     neighbours' largest bin minus LIMIT; return the mask of the particles to wake. ``grid``:
     the cells of the current positions (built when not given)."""
     if grid is None:
-        lo, length = domain(p, prm)
-        grid = CellGrid(p.pos, prm.dim, lo, length, prm.periodic, cell_size_for(p.H))
+        grid = cell_grid(p, prm)
     all_bins = p.time_bin.copy()
     all_bins[idx] = bins
     out = np.zeros(p.n, dtype=np.int64)
