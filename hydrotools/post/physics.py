@@ -117,17 +117,8 @@ def cooling_per_particle(
         "cooling_time": ("s", "cooling time u rho / |Lambda_net|"),
         "du_dt": ("erg g^-1 s^-1", "radiative du/dt = -Lambda_net / rho"),
     } | {s: ("1", f"equilibrium abundance {_SPECIES_LONG[s]}") for s in SPECIES}
-    ds = xr.Dataset(
-        {
-            k: ("particle", np.concatenate(v), {"units": attrs[k][0], "long_name": attrs[k][1]})
-            for k, v in parts.items()
-        }
-    )
+    ds = _particle_dataset(parts, attrs, gas, "post_cooling")
     ds.attrs.update(
-        kind="post_cooling",
-        source=gas.attrs.get("source", ""),
-        code=gas.attrs.get("code", ""),
-        time=gas.attrs.get("time", 0.0),
         redshift=model.redshift,
         hydrogen_fraction=X,
         uvb=type(model.uvb).__name__,
@@ -198,6 +189,24 @@ def sfr_per_particle(
         "sfr": ("Msun yr^-1", "SH03 star formation rate (1 - beta) x m / t*"),
         "sfr_snapshot": ("Msun yr^-1", "star formation rate stored in the snapshot"),
     }
+    ds = _particle_dataset(parts, attrs, gas, "post_sfr")
+    ds.attrs.update(
+        total_sfr=float(ds["sfr"].sum()),
+        n_H_threshold=model.nH_th,
+    )
+    if own:
+        ds.attrs["total_sfr_snapshot"] = float(ds["sfr_snapshot"].sum())
+    return ds
+
+
+def _particle_dataset(
+    parts: dict[str, list[np.ndarray]],
+    attrs: dict[str, tuple[str, str]],
+    gas: xr.Dataset,
+    kind: str,
+) -> xr.Dataset:
+    """The per-particle dataset of the chunks ``parts`` (name -> list of arrays), each variable
+    with its (units, long_name) from ``attrs``, and the snapshot's source, code and time."""
     ds = xr.Dataset(
         {
             k: ("particle", np.concatenate(v), {"units": attrs[k][0], "long_name": attrs[k][1]})
@@ -205,13 +214,9 @@ def sfr_per_particle(
         }
     )
     ds.attrs.update(
-        kind="post_sfr",
+        kind=kind,
         source=gas.attrs.get("source", ""),
         code=gas.attrs.get("code", ""),
         time=gas.attrs.get("time", 0.0),
-        total_sfr=float(ds["sfr"].sum()),
-        n_H_threshold=model.nH_th,
     )
-    if own:
-        ds.attrs["total_sfr_snapshot"] = float(ds["sfr_snapshot"].sum())
     return ds
