@@ -16,7 +16,7 @@ from typing import Any
 import click
 import numpy as np
 
-from hydrotools.cli.common import command_line, config_options, load
+from hydrotools.cli.common import command_line, config_options, load, output_options
 from hydrotools.config import describe
 from hydrotools.io import check_output, open_dataset, write_dataset
 from hydrotools.io.snapshots import (
@@ -429,14 +429,7 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     default=None,
     help="Take Lambda_net from this `hydrotools cooling table` file.",
 )
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
-    required=True,
-    help="Per-particle dataset (netCDF4).",
-)
-@click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
+@output_options
 @click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
 @INTO_COPY
 def cooling_cmd(
@@ -527,14 +520,7 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
     help="Take t0*, beta, A0, T_SN and T_cold from a GADGET-4 snapshot's Parameters "
     "(MaxSfrTimescale, FactorSN, FactorEVP, TempSupernova, TempClouds).",
 )
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
-    required=True,
-    help="Per-particle dataset (netCDF4).",
-)
-@click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
+@output_options
 @click.option("--json", "as_json", is_flag=True, help="Print the totals as JSON.")
 @INTO_COPY
 def sfr_cmd(
