@@ -139,6 +139,20 @@ def _interior(n: int, ng: int) -> tuple[int, int]:
     return (ng, n - ng) if n > 1 else (0, 1)
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _floored(rho, m_a, m_b, m_c, E, gamma, rho_floor, p_floor):
+    """(rho, E, density floor hit, pressure floor hit) of an updated cell: rho raised to
+    ``rho_floor``, then E to the pressure ``p_floor`` at the cell's kinetic energy."""
+    hit_rho = rho < rho_floor
+    if hit_rho:
+        rho = rho_floor
+    kinetic = 0.5 * (m_a * m_a + m_b * m_b + m_c * m_c) / rho
+    hit_p = (gamma - 1.0) * (E - kinetic) < p_floor
+    if hit_p:
+        E = p_floor / (gamma - 1.0) + kinetic
+    return rho, E, hit_rho, hit_p
+
+
 @numba.njit(cache=True, error_model="numpy", parallel=True)
 def sweep(
     U: np.ndarray,
@@ -217,13 +231,9 @@ def sweep(
                 m_1 = U[t1, c0, c1, c2] - d2
                 m_2 = U[t2, c0, c1, c2] - d3
                 E = U[4, c0, c1, c2] - d4
-                if rho < rho_floor:
-                    rho = rho_floor
-                    counts[r, 0] += 1
-                kinetic = 0.5 * (m_n * m_n + m_1 * m_1 + m_2 * m_2) / rho
-                if (gamma - 1.0) * (E - kinetic) < p_floor:
-                    E = p_floor / (gamma - 1.0) + kinetic
-                    counts[r, 1] += 1
+                rho, E, hit_rho, hit_p = _floored(rho, m_n, m_1, m_2, E, gamma, rho_floor, p_floor)
+                counts[r, 0] += hit_rho
+                counts[r, 1] += hit_p
                 U[0, c0, c1, c2] = rho
                 U[normal, c0, c1, c2] = m_n
                 U[t1, c0, c1, c2] = m_1
@@ -261,13 +271,9 @@ def apply_update(
                 m1 = U0[2, i, j, k] - scale * dU[2, i, j, k]
                 m2 = U0[3, i, j, k] - scale * dU[3, i, j, k]
                 E = U0[4, i, j, k] - scale * dU[4, i, j, k]
-                if rho < rho_floor:
-                    rho = rho_floor
-                    counts[r, 0] += 1
-                kinetic = 0.5 * (m0 * m0 + m1 * m1 + m2 * m2) / rho
-                if (gamma - 1.0) * (E - kinetic) < p_floor:
-                    E = p_floor / (gamma - 1.0) + kinetic
-                    counts[r, 1] += 1
+                rho, E, hit_rho, hit_p = _floored(rho, m0, m1, m2, E, gamma, rho_floor, p_floor)
+                counts[r, 0] += hit_rho
+                counts[r, 1] += hit_p
                 out[0, i, j, k] = rho
                 out[1, i, j, k] = m0
                 out[2, i, j, k] = m1
