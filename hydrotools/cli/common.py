@@ -78,6 +78,22 @@ def output_options(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+def prepare_run_folder(
+    out: Path, pattern: str, what: str, resume: bool, force: bool, also: tuple[str, ...] = ()
+) -> None:
+    """Refuse an output folder that holds files ``pattern`` of an earlier run (called
+    ``what`` in the message) unless the run resumes or is forced; a forced fresh start deletes
+    them and the files ``also``."""
+    existing = sorted(out.glob(pattern)) if out.exists() else []
+    if existing and not (resume or force):
+        raise InputError(
+            f"{out} already holds {what}; pass --resume to continue or --force to start over"
+        )
+    if force and not resume:
+        for f in [*existing, *(out / name for name in also)]:
+            f.unlink(missing_ok=True)
+
+
 def load(cls: type[T], config_path: Path | None, overrides: tuple[str, ...]) -> T:
     """Load a config; errors (``InputError``) exit with 2 through :class:`HydrotoolsGroup`."""
     if config_path is not None and not config_path.is_file():

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import command_line, load
-from hydrotools.errors import InputError
+from hydrotools.cli.common import command_line, load, prepare_run_folder
 from hydrotools.grid.config import GridRunConfig
 from hydrotools.grid.simulation import floor_report, output_times, run
 
@@ -41,18 +40,9 @@ def run_cmd(config_path, output, overrides, resume, force):
     Also writes diagnostics.nc (box totals, dt, floor counters per step). The floors and
     first-order fallbacks that acted are printed at the end.
     """
-    if not config_path.is_file():
-        raise InputError(f"config file {config_path} does not exist")
     cfg = load(GridRunConfig, config_path, overrides)
     out = output or Path("results") / "grid" / config_path.stem
-    existing = sorted(out.glob("output_*.nc")) if out.exists() else []
-    if existing and not (resume or force):
-        raise InputError(
-            f"{out} already holds outputs; pass --resume to continue or --force to start over"
-        )
-    if force and not resume:
-        for f in [*existing, out / "diagnostics.nc"]:
-            f.unlink(missing_ok=True)
+    prepare_run_folder(out, "output_*.nc", "outputs", resume, force, also=("diagnostics.nc",))
     t_end = float(output_times(cfg)[-1])
     status = {"text": ""}
     with click.progressbar(

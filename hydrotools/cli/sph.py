@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import load
+from hydrotools.cli.common import load, prepare_run_folder
 from hydrotools.errors import InputError
 from hydrotools.io import check_output
 from hydrotools.io.snapshots import read_snapshot
@@ -45,18 +45,9 @@ def sph() -> None:
 )
 def run_cmd(config_path, output, overrides, resume, force):
     """Run the problem of CONFIG_PATH, writing GADGET-4-format snapshots and diagnostics.nc."""
-    if not config_path.is_file():
-        raise InputError(f"config file {config_path} does not exist")
     cfg = load(SPHRunConfig, config_path, overrides)
     out = output or Path("results") / "sph" / config_path.stem
-    existing = sorted(out.glob("snapshot_*.hdf5")) if out.exists() else []
-    if existing and not (resume or force):
-        raise InputError(
-            f"{out} already holds snapshots; pass --resume to continue or --force to start over"
-        )
-    if force and not resume:
-        for f in existing:
-            f.unlink()
+    prepare_run_folder(out, "snapshot_*.hdf5", "snapshots", resume, force)
     t_end = float(snapshot_times(cfg)[-1])
     status = {"text": ""}
     with click.progressbar(
