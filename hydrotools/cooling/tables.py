@@ -36,7 +36,8 @@ _CHANNEL_LONG = {
     "photoheating_HeI": "photo-heating of He0",
     "photoheating_HeII": "photo-heating of He+",
 }
-_SPECIES_LONG = {
+#: what each abundance variable is (its long_name)
+SPECIES_LONG_NAMES = {
     "x_HI": "n_HI / n_H",
     "x_HII": "n_HII / n_H",
     "x_HeI": "n_HeI / n_H",
@@ -130,7 +131,7 @@ def build_table(
     variables["heating"] = ("total heating rate / n_H^2", rate_units)
     variables["net_cooling"] = ("net cooling rate Lambda_net / n_H^2", rate_units)
     for name in SPECIES:
-        variables[name] = (_SPECIES_LONG[name], "1")
+        variables[name] = (SPECIES_LONG_NAMES[name], "1")
     variables["mu"] = ("mean molecular weight", "1")
     variables["cooling_time"] = ("cooling time u / |du/dt|", "s")
     dims = ("redshift", "n_H", "T")

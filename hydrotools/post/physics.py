@@ -16,19 +16,10 @@ import xarray as xr
 from hydrotools.constants import M_PROTON, M_SUN, YEAR
 from hydrotools.cooling import CoolingModel
 from hydrotools.cooling.model import SPECIES
-from hydrotools.cooling.tables import CoolingTableLookup
+from hydrotools.cooling.tables import SPECIES_LONG_NAMES, CoolingTableLookup
 from hydrotools.errors import InputError
 from hydrotools.post.maps import chunks, require
 from hydrotools.sfr.sh03 import SH03Model
-
-_SPECIES_LONG = {
-    "x_HI": "n_HI / n_H",
-    "x_HII": "n_HII / n_H",
-    "x_HeI": "n_HeI / n_H",
-    "x_HeII": "n_HeII / n_H",
-    "x_HeIII": "n_HeIII / n_H",
-    "x_e": "n_e / n_H",
-}
 
 
 def _where(gas: xr.Dataset, ids: np.ndarray, exc: InputError) -> InputError:
@@ -116,7 +107,7 @@ def cooling_per_particle(
         "net_cooling": ("erg s^-1 cm^-3", "net cooling rate Lambda_net (cooling - heating)"),
         "cooling_time": ("s", "cooling time u rho / |Lambda_net|"),
         "du_dt": ("erg g^-1 s^-1", "radiative du/dt = -Lambda_net / rho"),
-    } | {s: ("1", f"equilibrium abundance {_SPECIES_LONG[s]}") for s in SPECIES}
+    } | {s: ("1", f"equilibrium abundance {SPECIES_LONG_NAMES[s]}") for s in SPECIES}
     ds = _particle_dataset(parts, attrs, gas, "post_cooling")
     ds.attrs.update(
         redshift=model.redshift,
