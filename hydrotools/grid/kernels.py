@@ -94,22 +94,14 @@ def row_fluxes(
             qp = conserved(wp[0, i], wp[1, i], wp[2, i], wp[3, i], wp[4, i], gamma)
             fm = physical_flux(wm[0, i], wm[1, i], wm[2, i], wm[3, i], wm[4, i], gamma)
             fp = physical_flux(wp[0, i], wp[1, i], wp[2, i], wp[3, i], wp[4, i], gamma)
-            am = primitive(
-                qm[0] + half * (fm[0] - fp[0]),
-                qm[1] + half * (fm[1] - fp[1]),
-                qm[2] + half * (fm[2] - fp[2]),
-                qm[3] + half * (fm[3] - fp[3]),
-                qm[4] + half * (fm[4] - fp[4]),
-                gamma,
-            )
-            ap = primitive(
-                qp[0] + half * (fm[0] - fp[0]),
-                qp[1] + half * (fm[1] - fp[1]),
-                qp[2] + half * (fm[2] - fp[2]),
-                qp[3] + half * (fm[3] - fp[3]),
-                qp[4] + half * (fm[4] - fp[4]),
-                gamma,
-            )
+            # the half-step change of the cell, the same on both faces
+            d0 = half * (fm[0] - fp[0])
+            d1 = half * (fm[1] - fp[1])
+            d2 = half * (fm[2] - fp[2])
+            d3 = half * (fm[3] - fp[3])
+            d4 = half * (fm[4] - fp[4])
+            am = primitive(qm[0] + d0, qm[1] + d1, qm[2] + d2, qm[3] + d3, qm[4] + d4, gamma)
+            ap = primitive(qp[0] + d0, qp[1] + d1, qp[2] + d2, qp[3] + d3, qp[4] + d4, gamma)
             for k in range(NVAR):
                 wm[k, i] = am[k]
                 wp[k, i] = ap[k]
