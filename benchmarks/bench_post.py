@@ -29,7 +29,7 @@ import numpy as np
 
 from hydrotools.constants import M_PROTON
 from hydrotools.cooling import CoolingModel, uvb_from_name
-from hydrotools.io.snapshots import open_snapshot, write_snapshot
+from hydrotools.io import open_snapshot, write_snapshot
 from hydrotools.post.estimates import SPHField
 from hydrotools.post.maps import sph_map
 from hydrotools.post.physics import cooling_per_particle

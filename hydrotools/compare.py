@@ -79,7 +79,7 @@ def sod_grid(cells: int = 200) -> dict[str, Any]:
 
 
 def _sph_run(overrides: list[str]) -> tuple[list[dict], float, int]:
-    from hydrotools.io.snapshots import read_snapshot
+    from hydrotools.io import read_snapshot
     from hydrotools.sph.config import SPHRunConfig
     from hydrotools.sph.simulation import run
 

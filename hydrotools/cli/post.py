@@ -18,14 +18,8 @@ import numpy as np
 
 from hydrotools.cli.common import command_line, config_options, load, output_options
 from hydrotools.config import describe
-from hydrotools.io import check_output, open_dataset, write_dataset
-from hydrotools.io.snapshots import (
-    PARTICLE_TYPES,
-    UNIT_KEYS,
-    Snapshot,
-    add_to_copy,
-    open_snapshot,
-)
+from hydrotools.io import add_to_copy, check_output, open_dataset, open_snapshot, write_dataset
+from hydrotools.io.readers import PARTICLE_TYPES, UNIT_KEYS, Snapshot
 
 #: Show a progress bar from this many particles on.
 LARGE = 200_000
@@ -114,7 +108,7 @@ def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
         raise click.BadParameter(f"expected three comma-separated numbers, got {text!r}") from None
     if values.size != 3:
         raise click.BadParameter(f"{name} needs three comma-separated numbers, got {text!r}")
-    return values * snap.length_unit_cm
+    return values * snap.meta.length_unit_cm
 
 
 def _parameters(snapshot: Path, **kw: Any) -> dict[str, Any]:
@@ -135,20 +129,21 @@ def post() -> None:
 def info_cmd(snapshot, units_text, as_json):
     """What SNAPSHOT holds: code, particle counts, units, time/redshift, fields and units."""
     snap = _open(snapshot, units_text)
+    m = snap.meta
     summary = {
-        "files": [str(f) for f in snap.files],
-        "code": snap.code,
-        "time": snap.time,
-        "redshift": snap.redshift,
-        "box_cm": snap.box.tolist(),
-        "periodic": snap.periodic,
-        "dimension": snap.dim,
-        "units": snap.units,
-        "kernel": snap.kernel,
-        "smoothing_length_to_support_radius": snap.kernel_gamma,
+        "files": [str(f) for f in m.files],
+        "code": m.code,
+        "time": m.time,
+        "redshift": m.redshift,
+        "box_cm": m.box_cm.tolist(),
+        "periodic": m.periodic,
+        "dimension": m.dim,
+        "units": m.units,
+        "kernel": m.kernel,
+        "smoothing_length_to_support_radius": m.kernel_gamma,
         "particles": {},
     }
-    for t, n in snap.counts.items():
+    for t, n in m.counts.items():
         ds = snap.particles(t)
         summary["particles"][f"PartType{t}"] = {
             "name": PARTICLE_TYPES.get(t, "?"),
@@ -159,11 +154,12 @@ def info_cmd(snapshot, units_text, as_json):
     if as_json:
         click.echo(json.dumps(summary, indent=2))
         return
-    click.echo(f"{snapshot}: {snap.code} snapshot in {len(snap.files)} file(s)")
-    click.echo(f"  time {snap.time:g}, redshift {snap.redshift:g}, periodic {snap.periodic}")
-    click.echo(f"  box {snap.box[0]:.6g} x {snap.box[1]:.6g} x {snap.box[2]:.6g} cm")
-    click.echo("  units: " + ", ".join(f"{k} = {v:g}" for k, v in snap.units.items()))
-    click.echo(f"  kernel {snap.kernel}; stored smoothing length x {snap.kernel_gamma:g} = H")
+    click.echo(f"{snapshot}: {m.code} snapshot in {len(m.files)} file(s)")
+    click.echo(f"  time {m.time:g}, redshift {m.redshift:g}, periodic {m.periodic}")
+    box = m.box_cm
+    click.echo(f"  box {box[0]:.6g} x {box[1]:.6g} x {box[2]:.6g} cm")
+    click.echo("  units: " + ", ".join(f"{k} = {v:g}" for k, v in m.units.items()))
+    click.echo(f"  kernel {m.kernel}; stored smoothing length x {m.kernel_gamma:g} = H")
     for key, p in summary["particles"].items():
         click.echo(f"  {key} ({p['name']}): {p['count']} particles")
         for name, unit in p["fields"].items():
@@ -223,7 +219,7 @@ def map_cmd(
         check_output(png, force)
     snap = _open(snapshot, units_text)
     gas = snap.particles(ptype, ["Coordinates", "Masses", "SmoothingLength", *fields])
-    L = snap.length_unit_cm
+    L = snap.meta.length_unit_cm
     with _progress(gas.sizes["particle"], "map") as bar:
         ds = sph_map(
             gas,
@@ -312,7 +308,7 @@ def profile_cmd(
         check_output(png, force)
     snap = _open(snapshot, units_text)
     ds_in = snap.particles(ptype, ["Coordinates", "Masses", *fields])
-    L = snap.length_unit_cm
+    L = snap.meta.length_unit_cm
     with _progress(ds_in.sizes["particle"], "profile") as bar:
         ds = profile(
             ds_in,
@@ -377,7 +373,7 @@ INTO_COPY = click.option(
 def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
     from hydrotools.cooling import CoolingModel, uvb_from_name
 
-    z = snap.redshift if redshift is None else redshift
+    z = snap.meta.redshift if redshift is None else redshift
     return CoolingModel(X, uvb_from_name(uvb), z)
 
 
@@ -404,8 +400,8 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
         state = cooling_per_particle(gas, model, progress=bar)
     ds = phase_diagram(gas["Density"].values, state["T"].values, gas["Masses"].values, bins=bins)
     ds.attrs.update(
-        code=snap.code,
-        time=snap.time,
+        code=snap.meta.code,
+        time=snap.meta.time,
         source=str(snapshot),
         temperature="from u with the Katz96 equilibrium mean molecular weight",
     )
@@ -496,14 +492,14 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
     from hydrotools.constants import YEAR
     from hydrotools.errors import InputError
 
-    p = snap.parameters
+    p = snap.meta.parameters
     missing = [k for k in ("MaxSfrTimescale", *GADGET_SH03) if k not in p]
     if missing:
         raise InputError(
-            f"{snap.path}: Parameters has no {', '.join(missing)} "
+            f"{snap.meta.path}: Parameters has no {', '.join(missing)} "
             "(not a GADGET-4 star-formation run)"
         )
-    time_unit = snap.units["UnitLength_in_cm"] / snap.units["UnitVelocity_in_cm_per_s"]
+    time_unit = snap.meta.units["UnitLength_in_cm"] / snap.meta.units["UnitVelocity_in_cm_per_s"]
     hubble = float(p.get("HubbleParam", 1.0)) or 1.0
     t0 = float(p["MaxSfrTimescale"]) * time_unit / hubble / YEAR
     out = [f"t0_star={t0!r}"]

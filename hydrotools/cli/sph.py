@@ -9,8 +9,7 @@ import click
 
 from hydrotools.cli.common import load, prepare_run_folder
 from hydrotools.errors import InputError
-from hydrotools.io import check_output
-from hydrotools.io.snapshots import read_snapshot
+from hydrotools.io import check_output, read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
 from hydrotools.sph.simulation import run, snapshot_times

@@ -1,6 +1,6 @@
 """The SPH run loop: problems from a config, snapshots, diagnostics, resume.
 
-A run writes ``snapshot_NNN.hdf5`` (GADGET-4 format, :mod:`hydrotools.io.snapshots`) at
+A run writes ``snapshot_NNN.hdf5`` (GADGET-4 format, :mod:`hydrotools.io.writers`) at
 ``n_snapshots`` evenly spaced times and ``diagnostics.nc`` (conserved quantities, step size and
 neighbour counts per step). Every file is written atomically. ``resume=True`` restarts from the
 last snapshot in the folder; because the state is stored in float64 and the force sums run in
@@ -20,8 +20,8 @@ from hydrotools.config import describe
 from hydrotools.constants import M_PROTON, M_SUN, YEAR
 from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
+from hydrotools.io import read_snapshot, write_snapshot
 from hydrotools.io.datasets import open_dataset, write_dataset
-from hydrotools.io.snapshots import read_snapshot, write_snapshot
 from hydrotools.sph import forces as F
 from hydrotools.sph import ics
 from hydrotools.sph.config import SPHRunConfig

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from hydrotools.io.snapshots import write_snapshot
+from hydrotools.io import write_snapshot
 from hydrotools.sph.ics import cubic_lattice
 
 #: H / spacing where the cubic spline's lattice moments match the continuum (test_estimates)

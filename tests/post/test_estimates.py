@@ -208,7 +208,7 @@ def test_bad_inputs():
 
 def test_density_sum_reproduces_swift_and_gadget4(swift_path, gadget4_path):
     """The smoothing-length convention checked against the codes' own densities."""
-    from hydrotools.io.snapshots import open_snapshot
+    from hydrotools.io import open_snapshot
 
     gas = open_snapshot(swift_path).particles(0)
     field = SPHField.from_particles(gas, rho=None)  # H = SWIFT's kernel gamma x h

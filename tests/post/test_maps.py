@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hydrotools.errors import InputError
-from hydrotools.io.snapshots import open_snapshot
+from hydrotools.io import open_snapshot
 from hydrotools.post.maps import projected_kernel_table, sph_map
 from hydrotools.post.profiles import phase_diagram, profile
 from tests.post.helpers import lattice_snapshot
@@ -29,7 +29,7 @@ def test_column_density_against_yt(gadget4_path):
     yt.set_log_level(40)
     snap = open_snapshot(gadget4_path)
     ours = sph_map(snap.particles(0), npix=64)["column_density"].values
-    ds = yt.load(str(gadget4_path), unit_base=snap.units)
+    ds = yt.load(str(gadget4_path), unit_base=snap.meta.units)
     frb = ds.proj(("gas", "density"), "z").to_frb(ds.domain_width[0], (64, 64))
     theirs = np.asarray(frb["gas", "density"].to("g/cm**2").value).T  # yt's images are (y, x)
     # the issue's bounds: 1% in the mean, 5% per resolved pixel (every pixel here: H >= 0.15
@@ -73,14 +73,14 @@ def test_map_of_a_sub_region_and_axis(gadget4_path):
     gas = snap.particles(0)
     whole = sph_map(gas, npix=64, axis=0)
     # the central quarter, 32 pixels: the same pixels as the whole map's centre
-    part = sph_map(gas, npix=32, axis=0, width=snap.box[0] / 2)
+    part = sph_map(gas, npix=32, axis=0, width=snap.meta.box_cm[0] / 2)
     np.testing.assert_allclose(
         part["column_density"].values, whole["column_density"].values[16:48, 16:48], rtol=1e-10
     )
     assert whole.attrs["axis"] == "x" and whole["x"].attrs["long_name"] == "y"
     # a map centred on the box corner sees the particles' periodic images: the whole map's
     # four corner quarters, put together
-    corner = sph_map(gas, npix=32, axis=0, width=snap.box[0] / 2, center=np.zeros(3))
+    corner = sph_map(gas, npix=32, axis=0, width=snap.meta.box_cm[0] / 2, center=np.zeros(3))
     rolled = np.roll(whole["column_density"].values, 16, axis=(0, 1))[:32, :32]
     np.testing.assert_allclose(corner["column_density"].values, rolled, rtol=1e-10)
 

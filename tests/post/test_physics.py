@@ -7,7 +7,7 @@ from hydrotools.constants import M_PROTON, M_SUN
 from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.cooling.tables import CoolingTableLookup, build_table, log_grid
 from hydrotools.errors import InputError
-from hydrotools.io.snapshots import open_snapshot
+from hydrotools.io import open_snapshot
 from hydrotools.post.physics import cooling_per_particle, sfr_per_particle
 from hydrotools.sfr import SH03Model
 from tests.post.helpers import lattice_snapshot

@@ -9,14 +9,14 @@ import pytest
 
 from hydrotools.constants import M_SUN, YEAR
 from hydrotools.errors import InputError
-from hydrotools.io.snapshots import open_snapshot
+from hydrotools.io import open_snapshot
 
 KPC_CM = 3.085678e21  # the GADGET-4 file's UnitLength_in_cm (its README)
 
 
 def test_swift_snapshot(swift_path):
     snap = open_snapshot(swift_path)
-    assert snap.code == "SWIFT" and snap.counts == {0: 4096} and snap.time == 0.05
+    assert snap.meta.code == "SWIFT" and snap.meta.counts == {0: 4096} and snap.meta.time == 0.05
     gas = snap.particles(0)
     for var in gas.data_vars.values():
         assert var.attrs["units"] and var.attrs["long_name"]
@@ -38,8 +38,8 @@ def test_swift_snapshot(swift_path):
 
 def test_gadget4_snapshot(gadget4_path):
     snap = open_snapshot(gadget4_path)
-    assert snap.code == "GADGET-4" and snap.counts == {0: 1262, 4: 2834}
-    np.testing.assert_allclose(snap.box, KPC_CM)
+    assert snap.meta.code == "GADGET-4" and snap.meta.counts == {0: 1262, 4: 2834}
+    np.testing.assert_allclose(snap.meta.box_cm, KPC_CM)
     gas = snap.particles(0)
     with h5py.File(gadget4_path) as f:
         rho = f["PartType0/Density"][:].astype(float)
@@ -93,7 +93,7 @@ def test_multi_file_snapshot_matches_single_file(gadget4_path, tmp_path):
     whole = open_snapshot(gadget4_path)
     for name in ("snap_007.0.hdf5", "snap_007.2.hdf5", "snap_007"):
         parts = open_snapshot(tmp_path / name)
-        assert len(parts.files) == 3 and parts.counts == whole.counts
+        assert len(parts.meta.files) == 3 and parts.meta.counts == whole.meta.counts
     for t in (0, 4):
         a = whole.particles(t, chunk_size=500)
         b = parts.particles(t, chunk_size=500)
@@ -190,7 +190,7 @@ def test_swift_without_kernel_gamma(swift_path, tmp_path):
 
 
 def test_our_own_snapshot(tmp_path):
-    from hydrotools.io.snapshots import write_snapshot
+    from hydrotools.io import write_snapshot
 
     n = 10
     rng = np.random.default_rng(2)
@@ -215,7 +215,7 @@ def test_our_own_snapshot(tmp_path):
         parameters={"kernel": "wendland_c2"},
     )
     snap = open_snapshot(path)
-    assert snap.code == "hydrotools" and snap.kernel == "wendland_c2"
+    assert snap.meta.code == "hydrotools" and snap.meta.kernel == "wendland_c2"
     ds = snap.particles(0)
     np.testing.assert_allclose(ds["Density"].values, 3.0 / 2.0**3)
     np.testing.assert_allclose(ds["InternalEnergy"].values, 25.0)

@@ -3,7 +3,7 @@
 import pytest
 
 from hydrotools.config import load_config
-from hydrotools.io.snapshots import read_snapshot
+from hydrotools.io import read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
 from hydrotools.sph.simulation import run

@@ -7,8 +7,7 @@ from click.testing import CliRunner
 from hydrotools.cli import main
 from hydrotools.config import load_config
 from hydrotools.errors import InputError
-from hydrotools.io import open_dataset
-from hydrotools.io.snapshots import read_snapshot
+from hydrotools.io import open_dataset, read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
 from hydrotools.sph.integrate import Particles, SPHParams

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 from hydrotools.config import load_config
-from hydrotools.io import open_dataset
-from hydrotools.io.snapshots import read_snapshot
+from hydrotools.io import open_dataset, read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
 from hydrotools.sph.simulation import run

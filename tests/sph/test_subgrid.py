@@ -14,8 +14,8 @@ from hydrotools.constants import M_PROTON
 from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.cooling.tables import CoolingTableLookup, build_table, log_grid
 from hydrotools.errors import ConfigError, DataFileError, InputError
+from hydrotools.io import read_snapshot
 from hydrotools.io.datasets import open_dataset, write_dataset
-from hydrotools.io.snapshots import read_snapshot
 from hydrotools.sph.boxes import box_checks
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.integrate import compute_forces

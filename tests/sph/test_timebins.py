@@ -5,8 +5,8 @@ import pytest
 
 from hydrotools.config import build, load_config
 from hydrotools.errors import ConfigError
+from hydrotools.io import read_snapshot
 from hydrotools.io.datasets import open_dataset
-from hydrotools.io.snapshots import read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
 from hydrotools.sph.simulation import run

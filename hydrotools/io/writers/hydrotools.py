@@ -1,0 +1,165 @@
+"""Snapshots in hydrotools' own format: the GADGET-4 dialect that yt, pynbody and
+swiftsimio-style readers expect, plus hydrotools' attributes (read by
+:mod:`hydrotools.io.readers.hydrotools`).
+
+* ``Header`` attributes: ``NumPart_ThisFile``, ``NumPart_Total``, ``NumPart_Total_HighWord``,
+  ``MassTable``, ``Time``, ``Redshift``, ``BoxSize``, ``NumFilesPerSnapshot``, ``Flag_*``,
+  ``Omega0``, ``OmegaLambda``, ``HubbleParam``, ``Dimension``; hydrotools' own ``BoxSizeXYZ``
+  and ``Code`` (``"hydrotools <version>"``);
+* ``Parameters`` attributes: ``UnitLength_in_cm``, ``UnitMass_in_g``,
+  ``UnitVelocity_in_cm_per_s`` (readers take the units from here), ``ComovingIntegrationOn``
+  = 0, ``Periodic``, and the run's parameter set as JSON (``hydrotools_parameters``);
+* ``Units`` attributes (SWIFT style) with the same units in cgs;
+* ``PartType0``: ``Coordinates``, ``Velocities``, ``Masses``, ``ParticleIDs``,
+  ``InternalEnergy``, ``Density``, ``SmoothingLength`` (the kernel support radius, GADGET's
+  convention), ``Entropy`` (A = P / rho^gamma), ``Pressure`` — float64, so a restart continues
+  bit for bit; ``PartType4`` the stars when the run forms them. No per-dataset unit attributes:
+  every field is in the run's unit system (GADGET's table of dimensions).
+
+:func:`add_to_copy` writes a copy of any code's single-file snapshot with per-particle results
+added to PartType0, each with ``units``, ``long_name`` and ``written_by`` (which every reader
+takes as the field's units).
+
+Everything is written atomically (a temporary file renamed into place).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+import xarray as xr
+
+from hydrotools._version import __version__
+from hydrotools.errors import InputError
+from hydrotools.io.datasets import atomic_path, check_output
+from hydrotools.io.readers.base import Snapshot
+
+
+def write_snapshot(
+    path: str | Path,
+    *,
+    time: float,
+    box: np.ndarray,
+    periodic: bool,
+    dim: int,
+    units: dict[str, float],
+    gas: dict[str, np.ndarray],
+    parameters: dict[str, Any],
+    stars: dict[str, np.ndarray] | None = None,
+) -> Path:
+    """Write one snapshot atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    time : float
+        Simulation time in internal units.
+    box : numpy.ndarray, shape (3,)
+        Box lengths (internal units); ``BoxSize`` is the first (GADGET boxes are cubic).
+    periodic : bool
+    dim : int
+    units : dict
+        ``UnitLength_in_cm``, ``UnitMass_in_g``, ``UnitVelocity_in_cm_per_s``.
+    gas : dict of str to numpy.ndarray
+        PartType0 datasets (Coordinates (N, 3), Velocities, Masses, ParticleIDs, ...).
+    parameters : dict
+        The run's parameter set, stored as JSON.
+    stars : dict of str to numpy.ndarray, optional
+        PartType4 datasets (Coordinates, Velocities, Masses, ParticleIDs,
+        StellarFormationTime); written (possibly empty) when given.
+    """
+    path = Path(path)
+    n = len(gas["Masses"])
+    n_star = 0 if stars is None else len(stars["Masses"])
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            h = f.create_group("Header")
+            counts = np.array([n, 0, 0, 0, n_star, 0], dtype=np.uint64)
+            h.attrs["NumPart_ThisFile"] = counts
+            h.attrs["NumPart_Total"] = counts
+            h.attrs["NumPart_Total_HighWord"] = np.zeros(6, dtype=np.uint32)
+            h.attrs["MassTable"] = np.zeros(6)
+            h.attrs["Time"] = float(time)
+            h.attrs["Redshift"] = 0.0
+            h.attrs["BoxSize"] = float(box[0])
+            h.attrs["BoxSizeXYZ"] = np.asarray(box, dtype=float)
+            h.attrs["NumFilesPerSnapshot"] = np.int32(1)
+            h.attrs["Omega0"] = 0.0
+            h.attrs["OmegaLambda"] = 0.0
+            h.attrs["HubbleParam"] = 1.0
+            h.attrs["Flag_Entropy_ICs"] = np.int32(0)
+            h.attrs["Flag_DoublePrecision"] = np.int32(1)
+            h.attrs["Dimension"] = np.int32(dim)
+            h.attrs["Code"] = np.bytes_(f"hydrotools {__version__}")
+            p = f.create_group("Parameters")
+            for key in ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s"):
+                p.attrs[key] = float(units[key])
+            p.attrs["ComovingIntegrationOn"] = np.int32(0)
+            p.attrs["Periodic"] = np.int32(periodic)
+            p.attrs["hydrotools_parameters"] = json.dumps(parameters, sort_keys=True)
+            u = f.create_group("Units")
+            L, M, V = (
+                float(units[k])
+                for k in ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s")
+            )
+            u.attrs["Unit length in cgs (U_L)"] = L
+            u.attrs["Unit mass in cgs (U_M)"] = M
+            u.attrs["Unit time in cgs (U_t)"] = L / V
+            u.attrs["Unit current in cgs (U_I)"] = 1.0
+            u.attrs["Unit temperature in cgs (U_T)"] = 1.0
+            g = f.create_group("PartType0")
+            for name, arr in gas.items():
+                g.create_dataset(name, data=arr)
+            if stars is not None:
+                g4 = f.create_group("PartType4")
+                for name, arr in stars.items():
+                    g4.create_dataset(name, data=arr)
+    return path
+
+
+def add_to_copy(snap: Snapshot, ds: xr.Dataset, path: str | Path, force: bool = False) -> Path:
+    """Write a copy of a single-file snapshot with ``ds``'s per-particle variables added.
+
+    Each variable of ``ds`` (over ``particle``, in the snapshot's PartType0 order, which its
+    ``ParticleIDs`` must confirm) becomes ``PartType0/<name>``, values as they are (cgs) with
+    ``units`` and ``long_name`` attributes. Written atomically; the original is untouched.
+
+    Raises
+    ------
+    InputError
+        For multi-file snapshots, a name the snapshot already has, or particles out of order.
+    """
+    path = check_output(path, force)
+    meta = snap.meta
+    if len(meta.files) > 1:
+        raise InputError(
+            f"{meta.path}: adding fields to a copy needs a single-file snapshot "
+            f"(this one has {len(meta.files)} files); write the netCDF output instead"
+        )
+    fields = meta.parts[0][0].fields
+    clash = [n for n in ds.data_vars if n != "ParticleIDs" and n in fields]
+    if clash:
+        raise InputError(f"{meta.path}: PartType0 already has {', '.join(clash)}")
+    ids = fields.get("ParticleIDs")
+    with h5py.File(meta.files[0], "r") as f:
+        same = ids is not None and np.array_equal(
+            f["PartType0"][ids.stored][...], ds["ParticleIDs"].values
+        )
+    if not same:
+        raise InputError(f"{meta.path}: the particles are not in the snapshot's order")
+    with atomic_path(path) as tmp:
+        shutil.copyfile(meta.files[0], tmp)
+        with h5py.File(tmp, "a") as f:
+            for name, var in ds.data_vars.items():
+                if name == "ParticleIDs":
+                    continue
+                out = f["PartType0"].create_dataset(name, data=var.values)
+                out.attrs["units"] = var.attrs["units"]
+                out.attrs["long_name"] = var.attrs["long_name"]
+                out.attrs["written_by"] = f"hydrotools {__version__}"
+    return path
