@@ -387,7 +387,7 @@ def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
 def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     """Mass-weighted rho-T phase diagram of SNAPSHOT's gas (T from u, Katz96 equilibrium mu)."""
     from hydrotools.plotting import plot_post_phase
-    from hydrotools.post.physics import cooling_per_particle
+    from hydrotools.post.physics import temperature
     from hydrotools.post.profiles import phase_diagram
 
     check_output(output, force)
@@ -396,9 +396,10 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     snap = _open(snapshot, units_text)
     gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
     model = _cooling_model(snap, uvb, redshift, X)
-    with _progress(gas.sizes["particle"], "temperatures") as bar:
-        state = cooling_per_particle(gas, model, progress=bar)
-    ds = phase_diagram(gas["Density"].values, state["T"].values, gas["Masses"].values, bins=bins)
+    # two passes over the particles: the extent of (rho, T), then the histogram
+    with _progress(2 * gas.sizes["particle"], "temperatures") as bar:
+        T = temperature(gas, model, progress=bar)
+        ds = phase_diagram(gas["Density"].data, T, gas["Masses"].data, bins=bins)
     ds.attrs.update(
         code=snap.meta.code,
         time=snap.meta.time,
@@ -446,17 +447,14 @@ def cooling_cmd(
     gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
     with _progress(gas.sizes["particle"], "cooling") as bar:
         ds = cooling_per_particle(gas, model, table, progress=bar)
-    mass = gas["Masses"].values
-    luminosity = float(np.sum(ds["net_cooling"].values * mass / gas["Density"].values))
     figures = {
         "particles": int(ds.sizes["particle"]),
         "redshift": model.redshift,
         "T_median_K": float(np.median(ds["T"].values)),
         "cooling_time_min_s": float(ds["cooling_time"].min()),
         "cooling_time_median_s": float(ds["cooling_time"].median()),
-        "net_cooling_luminosity_erg_s": luminosity,
+        "net_cooling_luminosity_erg_s": ds.attrs["net_cooling_luminosity_erg_s"],
     }
-    ds.attrs["net_cooling_luminosity_erg_s"] = luminosity
     params = _parameters(
         snapshot,
         uvb=uvb,
@@ -545,9 +543,10 @@ def sfr_cmd(
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
     model = build_model(cfg)
-    gas = snap.particles(0, ["ParticleIDs", "Density", "Masses"])
+    names = ["ParticleIDs", "Density", "Masses"]
     if "StarFormationRate" in snap.fields(0):
-        gas = snap.particles(0, ["ParticleIDs", "Density", "Masses", "StarFormationRate"])
+        names.append("StarFormationRate")
+    gas = snap.particles(0, names)
     with _progress(gas.sizes["particle"], "sfr") as bar:
         ds = sfr_per_particle(gas, model, progress=bar)
     figures = {

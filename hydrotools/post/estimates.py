@@ -213,7 +213,7 @@ class SPHField:
         rho : str or None
             Density field for the volumes m_b / rho_b; None computes the density sum.
         """
-        from hydrotools.post.maps import require
+        from hydrotools.post.chunked import require
 
         need = ["Coordinates", "SmoothingLength", "Masses"] + ([rho] if rho else [])
         require(gas, need, "SPH estimates")

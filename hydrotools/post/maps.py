@@ -18,13 +18,14 @@ by chunk, so snapshots larger than memory are processed piece by piece.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
 import numba
 import numpy as np
 import xarray as xr
 
 from hydrotools.errors import InputError
+from hydrotools.post.chunked import chunks, require
 from hydrotools.sph.kernels import KERNELS, evaluate, kernel_values
 
 _JIT = {"cache": True, "nogil": True}
@@ -180,24 +181,6 @@ def deposit(
         maps += private[c]
 
 
-def chunks(ds: xr.Dataset, names: list[str], size: int) -> Iterator[dict[str, np.ndarray]]:
-    """Load ``names`` of ``ds`` ``size`` particles at a time (numpy arrays)."""
-    n = ds.sizes["particle"]
-    for lo in range(0, n, size):
-        part = ds[names].isel(particle=slice(lo, min(lo + size, n)))
-        yield {name: np.asarray(part[name].values) for name in names}
-
-
-def require(ds: xr.Dataset, names: list[str], what: str) -> None:
-    """Raise InputError naming the file, particle type and fields ``what`` needs but lacks."""
-    missing = [n for n in names if n not in ds]
-    if missing:
-        raise InputError(
-            f"{ds.attrs.get('source', 'snapshot')}: {what} needs PartType"
-            f"{ds.attrs.get('particle_type', 0)}/{', '.join(missing)}, which it does not have"
-        )
-
-
 def sph_map(
     gas: xr.Dataset,
     *,
@@ -215,7 +198,7 @@ def sph_map(
     Parameters
     ----------
     gas : xarray.Dataset
-        From :meth:`~hydrotools.io.snapshots.Snapshot.particles` (cgs): needs Coordinates,
+        From :meth:`~hydrotools.io.readers.Snapshot.particles` (cgs): needs Coordinates,
         Masses, SmoothingLength (support radius) and ``fields``.
     axis : int
         Line of sight (0, 1, 2 = x, y, z); the map's axes are the other two in order.

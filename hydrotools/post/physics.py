@@ -4,12 +4,21 @@ The gas is taken as primordial H + He with the model's hydrogen fraction X: n_H 
 Temperatures come from the specific internal energy u with the Katz96 equilibrium mean
 molecular weight (iterated with the abundances, :meth:`CoolingModel.temperature`), not from a
 code's own electron abundance, so every snapshot is treated alike.
+
+Each block of ``chunk_size`` particles is read and solved as one dask task
+(:func:`hydrotools.post.chunked.per_particle`); :func:`cooling_per_particle` and
+:func:`sfr_per_particle` compute every block once and return the per-particle results in
+memory (what their outputs hold), the totals they report reduced over the same blocks;
+:func:`temperature` stays lazy, for reductions such as the phase diagram that never hold the
+particles at once.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
+import dask
+import dask.array as da
 import numpy as np
 import xarray as xr
 
@@ -18,7 +27,7 @@ from hydrotools.cooling import CoolingModel
 from hydrotools.cooling.model import SPECIES
 from hydrotools.cooling.tables import SPECIES_LONG_NAMES, CoolingTableLookup
 from hydrotools.errors import InputError
-from hydrotools.post.maps import chunks, require
+from hydrotools.post.chunked import blocks, per_particle, require
 from hydrotools.sfr.sh03 import SH03Model
 
 
@@ -56,7 +65,8 @@ def cooling_per_particle(
     Parameters
     ----------
     gas : xarray.Dataset
-        PartType0 of a snapshot (cgs): Density, InternalEnergy, ParticleIDs.
+        PartType0 of a snapshot (cgs): Density, InternalEnergy, ParticleIDs; with Masses, the
+        net cooling luminosity too.
     model : CoolingModel
         Hydrogen fraction, UV background and redshift.
     table : CoolingTableLookup, optional
@@ -73,32 +83,43 @@ def cooling_per_particle(
         Over ``particle`` (N,): ``ParticleIDs``, ``n_H`` [cm^-3], ``T`` [K], ``mu``, the six
         abundances, ``net_cooling`` Lambda_net [erg s^-1 cm^-3] (> 0 cooling),
         ``cooling_time`` u rho / |Lambda_net| [s] and ``du_dt`` -Lambda_net / rho [erg g^-1 s^-1].
+        With Masses, ``attrs["net_cooling_luminosity_erg_s"]``: sum of Lambda_net m / rho [erg
+        s^-1], summed per block then over the blocks.
     """
     need = ["ParticleIDs", "Density", "InternalEnergy"]
     require(gas, need, "post cooling")
     X = model.hydrogen_fraction
-    parts: dict[str, list[np.ndarray]] = {}
-    done = 0
-    for part in chunks(gas, need, chunk_size):
+    with_mass = "Masses" in gas
+    names = [*need, "Masses"] if with_mass else need
+    outputs = ["n_H", "T", "mu", "net_cooling", *SPECIES, "cooling_time", "du_dt"]
+
+    def solve(part: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         _check_positive(gas, part, ["Density", "InternalEnergy"])
-        rho, u, ids = part["Density"], part["InternalEnergy"], part["ParticleIDs"]
+        rho, u = part["Density"], part["InternalEnergy"]
         nH = X * rho / M_PROTON
         try:
             T = model.temperature(nH, u)
             eq = model.channels(nH, T)
             net = eq["net_cooling"] if table is None else table.net_cooling(nH, T)
         except InputError as exc:
-            raise _where(gas, ids, exc) from None
+            raise _where(gas, part["ParticleIDs"], exc) from None
         with np.errstate(divide="ignore"):
             t_cool = u * rho / np.abs(net)
-        row = {"ParticleIDs": ids, "n_H": nH, "T": T, "mu": eq["mu"], "net_cooling": net}
+        row = {"n_H": nH, "T": T, "mu": eq["mu"], "net_cooling": net}
         row |= {s: eq[s] for s in SPECIES}
         row |= {"cooling_time": t_cool, "du_dt": -net / rho}
-        for k, v in row.items():
-            parts.setdefault(k, []).append(np.asarray(v))
-        done += len(ids)
-        if progress is not None:
-            progress(done)
+        if with_mass:
+            row["luminosity"] = net * part["Masses"] / rho
+        return row
+
+    lazy = per_particle(
+        solve, gas, names, [*outputs, "luminosity"] if with_mass else outputs, chunk_size, progress
+    )
+    columns = {"ParticleIDs": blocks(gas["ParticleIDs"], chunk_size)} | {
+        k: lazy[k] for k in outputs
+    }
+    luminosity = lazy["luminosity"].sum() if with_mass else None
+    columns, luminosity = dask.compute(columns, luminosity)
     attrs = {
         "ParticleIDs": ("1", "particle identifier"),
         "n_H": ("cm^-3", "hydrogen number density X rho / m_p"),
@@ -108,14 +129,54 @@ def cooling_per_particle(
         "cooling_time": ("s", "cooling time u rho / |Lambda_net|"),
         "du_dt": ("erg g^-1 s^-1", "radiative du/dt = -Lambda_net / rho"),
     } | {s: ("1", f"equilibrium abundance {SPECIES_LONG_NAMES[s]}") for s in SPECIES}
-    ds = _particle_dataset(parts, attrs, gas, "post_cooling")
+    ds = _particle_dataset(columns, attrs, gas, "post_cooling")
     ds.attrs.update(
         redshift=model.redshift,
         hydrogen_fraction=X,
         uvb=type(model.uvb).__name__,
         net_cooling_from="table" if table is not None else "direct",
     )
+    if with_mass:
+        ds.attrs["net_cooling_luminosity_erg_s"] = float(luminosity)
     return ds
+
+
+def temperature(
+    gas: xr.Dataset,
+    model: CoolingModel,
+    chunk_size: int = 1 << 18,
+    progress: Callable[[int], None] | None = None,
+) -> da.Array:
+    """Temperature [K] of every gas particle (T from u, Katz96 equilibrium mu), lazily.
+
+    Parameters
+    ----------
+    gas : xarray.Dataset
+        PartType0 (cgs): Density, InternalEnergy, ParticleIDs.
+    model : CoolingModel
+    chunk_size : int
+        Particles per block.
+    progress : callable, optional
+        Called with the particles done, counted over every computation of the array.
+
+    Returns
+    -------
+    dask.array.Array, shape (N,)
+        The T of :func:`cooling_per_particle`, block by block; nothing is solved until it is
+        computed (each computation solves again).
+    """
+    need = ["ParticleIDs", "Density", "InternalEnergy"]
+    require(gas, need, "a temperature")
+    X = model.hydrogen_fraction
+
+    def solve(part: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        _check_positive(gas, part, ["Density", "InternalEnergy"])
+        try:
+            return {"T": model.temperature(X * part["Density"] / M_PROTON, part["InternalEnergy"])}
+        except InputError as exc:
+            raise _where(gas, part["ParticleIDs"], exc) from None
+
+    return per_particle(solve, gas, need, ["T"], chunk_size, progress)["T"]
 
 
 def sfr_per_particle(
@@ -148,29 +209,24 @@ def sfr_per_particle(
     require(gas, need, "post sfr")
     own = "StarFormationRate" in gas
     names = [*need, "StarFormationRate"] if own else need
-    parts: dict[str, list[np.ndarray]] = {}
-    done = 0
-    for part in chunks(gas, names, chunk_size):
+    outputs = ["x_cold", "P_eff", "u_eff", "t_star", "sfr"]
+    if own:
+        outputs.append("sfr_snapshot")
+
+    def solve(part: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         _check_positive(gas, part, ["Density", "Masses"])
         try:
             res = model.evaluate(part["Density"])
         except InputError as exc:
             raise _where(gas, part["ParticleIDs"], exc) from None
-        row = {
-            "ParticleIDs": part["ParticleIDs"],
-            "x_cold": res["x_cold"],
-            "P_eff": res["P_eff"],
-            "u_eff": res["u_eff"],
-            "t_star": res["t_star"],
-            "sfr": res["sfr_per_mass"] * part["Masses"] / M_SUN,
-        }
+        row = {k: res[k] for k in ("x_cold", "P_eff", "u_eff", "t_star")}
+        row["sfr"] = res["sfr_per_mass"] * part["Masses"] / M_SUN
         if own:
             row["sfr_snapshot"] = part["StarFormationRate"] * YEAR / M_SUN
-        for k, v in row.items():
-            parts.setdefault(k, []).append(np.asarray(v))
-        done += len(part["Masses"])
-        if progress is not None:
-            progress(done)
+        return row
+
+    lazy = per_particle(solve, gas, names, outputs, chunk_size, progress)
+    (columns,) = dask.compute({"ParticleIDs": blocks(gas["ParticleIDs"], chunk_size)} | lazy)
     attrs = {
         "ParticleIDs": ("1", "particle identifier"),
         "x_cold": ("1", "SH03 cold cloud mass fraction x"),
@@ -180,7 +236,7 @@ def sfr_per_particle(
         "sfr": ("Msun yr^-1", "SH03 star formation rate (1 - beta) x m / t*"),
         "sfr_snapshot": ("Msun yr^-1", "star formation rate stored in the snapshot"),
     }
-    ds = _particle_dataset(parts, attrs, gas, "post_sfr")
+    ds = _particle_dataset(columns, attrs, gas, "post_sfr")
     ds.attrs.update(
         total_sfr=float(ds["sfr"].sum()),
         n_H_threshold=model.nH_th,
@@ -191,17 +247,17 @@ def sfr_per_particle(
 
 
 def _particle_dataset(
-    parts: dict[str, list[np.ndarray]],
+    columns: dict[str, np.ndarray],
     attrs: dict[str, tuple[str, str]],
     gas: xr.Dataset,
     kind: str,
 ) -> xr.Dataset:
-    """The per-particle dataset of the chunks ``parts`` (name -> list of arrays), each variable
-    with its (units, long_name) from ``attrs``, and the snapshot's source, code and time."""
+    """The per-particle dataset of ``columns`` (name -> array), each variable with its
+    (units, long_name) from ``attrs``, and the snapshot's source, code and time."""
     ds = xr.Dataset(
         {
-            k: ("particle", np.concatenate(v), {"units": attrs[k][0], "long_name": attrs[k][1]})
-            for k, v in parts.items()
+            k: ("particle", v, {"units": attrs[k][0], "long_name": attrs[k][1]})
+            for k, v in columns.items()
         }
     )
     ds.attrs.update(

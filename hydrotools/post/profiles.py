@@ -1,14 +1,17 @@
-"""Radial and cylindrical profiles and mass-weighted phase diagrams, streamed over chunks."""
+"""Radial and cylindrical profiles and mass-weighted phase diagrams, streamed over chunks
+(profiles: numpy chunks accumulated in turn; phase diagrams: dask reductions)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
+import dask
+import dask.array as da
 import numpy as np
 import xarray as xr
 
 from hydrotools.errors import InputError
-from hydrotools.post.maps import chunks, require
+from hydrotools.post.chunked import chunks, require
 
 
 def _offsets(x: np.ndarray, center: np.ndarray, box: np.ndarray, periodic: bool) -> np.ndarray:
@@ -136,44 +139,57 @@ def profile(
 
 
 def phase_diagram(
-    rho: np.ndarray,
-    T: np.ndarray,
-    mass: np.ndarray,
+    rho: np.ndarray | da.Array,
+    T: np.ndarray | da.Array,
+    mass: np.ndarray | da.Array,
     *,
     rho_range: tuple[float, float] | None = None,
     T_range: tuple[float, float] | None = None,
     bins: int = 100,
 ) -> xr.Dataset:
-    """Mass-weighted histogram of gas in (log rho, log T).
+    """Mass-weighted histogram of gas in (log rho, log T), reduced over dask blocks.
 
     Parameters
     ----------
-    rho, T, mass : numpy.ndarray, shape (N,)
-        Density [g cm^-3], temperature [K], mass [g].
+    rho, T, mass : numpy.ndarray or dask.array.Array, shape (N,)
+        Density [g cm^-3], temperature [K], mass [g]; dask arrays are read block by block
+        (T's blocks), so only the histogram is ever held.
     rho_range, T_range : (float, float), optional
-        Histogram limits; default the data's extent.
+        Histogram limits; default the data's extent (a first pass over the blocks; the
+        histogram is the second, so a lazy T is computed twice).
     bins : int
 
     Returns
     -------
     xarray.Dataset
         ``mass`` [g] over ``(log_rho, log_T)`` bin centres [log10 g cm^-3, log10 K] and
-        ``mass_fraction`` (mass over total gas mass).
+        ``mass_fraction`` (mass over total gas mass). Each block's histogram is numpy's
+        (the same bins for every particle); bin masses are summed over the blocks, which
+        changes them only by round-off from one whole-array histogram.
     """
-    for name, arr in (("rho", rho), ("T", T)):
-        if not np.all(np.isfinite(arr) & (arr > 0)):
+    T = T if isinstance(T, da.Array) else da.from_array(np.asarray(T), chunks=-1)
+    rho, mass = (
+        a.rechunk(T.chunks) if isinstance(a, da.Array) else da.from_array(np.asarray(a), T.chunks)
+        for a in (rho, mass)
+    )
+    valid = [da.all(da.isfinite(a) & (a > 0)) for a in (rho, T)]
+    # logs of valid values only (an invalid one raises below, without numpy's warnings)
+    lr, lt = (da.log10(da.where(ok, a, 1.0)) for ok, a in ((rho > 0, rho), (T > 0, T)))
+    extent = [lr.min(), lr.max(), lt.min(), lt.max()] if not (rho_range and T_range) else []
+    *valid, total, extent = dask.compute(*valid, mass.sum(), extent)
+    for name, ok in zip(("rho", "T"), valid, strict=True):
+        if not ok:
             raise InputError(f"phase diagram: {name} must be finite and > 0 for every particle")
-    lr, lt = np.log10(rho), np.log10(T)
-    rr = np.log10(rho_range) if rho_range else (lr.min(), lr.max() + 1e-9)
-    tr = np.log10(T_range) if T_range else (lt.min(), lt.max() + 1e-9)
-    H, er, et = np.histogram2d(lr, lt, bins=bins, range=[rr, tr], weights=mass)
+    rr = np.log10(rho_range) if rho_range else (extent[0], extent[1] + 1e-9)
+    tr = np.log10(T_range) if T_range else (extent[2], extent[3] + 1e-9)
+    H, er, et = dask.compute(*da.histogram2d(lr, lt, bins=bins, range=[rr, tr], weights=mass))
     cr, ct = 0.5 * (er[1:] + er[:-1]), 0.5 * (et[1:] + et[:-1])
     return xr.Dataset(
         {
             "mass": (("log_rho", "log_T"), H, {"units": "g", "long_name": "gas mass in bin"}),
             "mass_fraction": (
                 ("log_rho", "log_T"),
-                H / mass.sum(),
+                H / total,
                 {"units": "1", "long_name": "fraction of the gas mass"},
             ),
         },

@@ -1,0 +1,98 @@
+"""Particle datasets a chunk at a time: the fields a computation needs, numpy chunks for the
+numba deposits (maps, profiles), and dask blocks for per-particle results (cooling, SFR,
+temperatures), so a snapshot larger than memory is read piece by piece.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Iterator
+
+import dask.array as da
+import numpy as np
+import xarray as xr
+
+from hydrotools.errors import InputError
+
+#: One block at a time runs the numba kernels: they are parallel themselves, and numba's
+#: threading layers do not all accept parallel kernels launched from several threads at once
+#: (dask's threaded scheduler would).
+_KERNELS = threading.Lock()
+
+
+def require(ds: xr.Dataset, names: list[str], what: str) -> None:
+    """Raise InputError naming the file, particle type and fields ``what`` needs but lacks."""
+    missing = [n for n in names if n not in ds]
+    if missing:
+        raise InputError(
+            f"{ds.attrs.get('source', 'snapshot')}: {what} needs PartType"
+            f"{ds.attrs.get('particle_type', 0)}/{', '.join(missing)}, which it does not have"
+        )
+
+
+def chunks(ds: xr.Dataset, names: list[str], size: int) -> Iterator[dict[str, np.ndarray]]:
+    """Load ``names`` of ``ds`` ``size`` particles at a time (numpy arrays)."""
+    n = ds.sizes["particle"]
+    for lo in range(0, n, size):
+        part = ds[names].isel(particle=slice(lo, min(lo + size, n)))
+        yield {name: np.asarray(part[name].values) for name in names}
+
+
+def blocks(var: xr.DataArray | np.ndarray | da.Array, size: int | tuple[int, ...]) -> da.Array:
+    """A 1-D field as a dask array of ``size`` particles per block (or the given chunks)."""
+    data = var.data if isinstance(var, xr.DataArray) else var
+    if isinstance(data, da.Array):
+        return data.rechunk({0: size})
+    return da.from_array(np.asarray(data), chunks=size)
+
+
+def per_particle(
+    func: Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]],
+    gas: xr.Dataset,
+    names: list[str],
+    outputs: list[str],
+    chunk_size: int,
+    progress: Callable[[int], None] | None = None,
+) -> dict[str, da.Array]:
+    """``func`` on every block of ``chunk_size`` particles, as lazy dask arrays.
+
+    Parameters
+    ----------
+    func : callable
+        Takes the block's fields (name -> numpy array, shape (n,)) and returns at least the
+        ``outputs`` (name -> float array, shape (n,)).
+    gas : xarray.Dataset
+        Particles with the 1-D fields ``names`` (dask-backed or in memory).
+    names, outputs : list of str
+    chunk_size : int
+        Particles per block.
+    progress : callable, optional
+        Called with the number of particles done after each block.
+
+    Returns
+    -------
+    dict of str to dask.array.Array
+        Each output, float64, shape (N,). Computing several together (``dask.compute``) reads
+        and solves each block once; blocks run one at a time (:data:`_KERNELS`).
+    """
+    arrays = [blocks(gas[n], chunk_size) for n in names]
+    done = [0]
+
+    def block(*parts: np.ndarray) -> np.ndarray:
+        with _KERNELS:
+            res = func(dict(zip(names, parts, strict=True)))
+            out = np.stack([np.asarray(res[k], dtype=np.float64) for k in outputs])
+            done[0] += parts[0].size
+            if progress is not None:
+                progress(done[0])
+        return out
+
+    stacked = da.map_blocks(
+        block,
+        *arrays,
+        new_axis=0,
+        chunks=((len(outputs),), arrays[0].chunks[0]),
+        dtype=np.float64,
+        meta=np.empty((0, 0)),
+    )
+    return {k: stacked[i] for i, k in enumerate(outputs)}
