@@ -1,5 +1,10 @@
-"""Shared data for the post-processing tests: the real SWIFT and GADGET-4 snapshots."""
+"""Shared data for the post-processing tests: the real SWIFT and GADGET-4 snapshots.
 
+They skip where ``../shared/data`` is absent, except under CI (``CI=true``), where a missing
+file fails.
+"""
+
+import os
 from pathlib import Path
 
 import numpy as np
@@ -8,20 +13,23 @@ import pytest
 SHARED = Path(__file__).parents[3] / "shared" / "data"
 
 
+def _shared(name: str) -> Path:
+    path = SHARED / name
+    if not path.exists():
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(f"shared data file {path} is missing")
+        pytest.skip(f"shared data file {name} not available")
+    return path
+
+
 @pytest.fixture(scope="session")
 def swift_path() -> Path:
-    path = SHARED / "swift_sedov16_t0.05.hdf5"
-    if not path.exists():
-        pytest.skip("shared SWIFT snapshot not available")
-    return path
+    return _shared("swift_sedov16_t0.05.hdf5")
 
 
 @pytest.fixture(scope="session")
 def gadget4_path() -> Path:
-    path = SHARED / "gadget4_sf_box_1Gyr.hdf5"
-    if not path.exists():
-        pytest.skip("shared GADGET-4 snapshot not available")
-    return path
+    return _shared("gadget4_sf_box_1Gyr.hdf5")
 
 
 @pytest.fixture(scope="session")
@@ -33,3 +41,8 @@ def glass():
 
     p = make_glass(16, SPHParams(dim=3, n_ngb=48.0), steps=150, seed=3)
     return SPHField(p.pos, p.H, p.mass, p.rho, np.ones(3))
+
+
+@pytest.fixture(scope="session")
+def cosmo_path() -> Path:
+    return _shared("gadget4_cosmo_box_z1.hdf5")

@@ -98,3 +98,51 @@ def test_sfr_below_and_above_threshold(tmp_path):
     np.testing.assert_allclose(ds["P_eff"].values, direct["P_eff"], rtol=1e-12)
     assert ds.attrs["total_sfr"] == pytest.approx(float(ds["sfr"].sum()))
     assert "sfr_snapshot" not in ds
+
+
+def test_each_block_is_read_and_solved_once(gadget4_path):
+    """Per-particle results do not depend on the blocks, and one call solves each block once
+    (the progress callback counts the particles solved)."""
+    gas = open_snapshot(gadget4_path).particles(
+        0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"], chunk_size=300
+    )
+    model = CoolingModel(0.76, uvb_from_name("treecool"), 0.0)
+    done = []
+    whole = cooling_per_particle(gas, model)
+    parts = cooling_per_particle(gas, model, chunk_size=97, progress=done.append)
+    assert done[-1] == 1262 and len(done) == 14  # 13 blocks of 97 and one of 1
+    for name in whole.data_vars:
+        np.testing.assert_array_equal(parts[name].values, whole[name].values, err_msg=name)
+    # the luminosity is summed per block, then over the blocks: round-off apart
+    assert parts.attrs["net_cooling_luminosity_erg_s"] == pytest.approx(
+        whole.attrs["net_cooling_luminosity_erg_s"], rel=1e-13
+    )
+    sh03 = SH03Model()
+    a, b = sfr_per_particle(gas, sh03), sfr_per_particle(gas, sh03, chunk_size=97)
+    for name in a.data_vars:
+        np.testing.assert_array_equal(b[name].values, a[name].values, err_msg=name)
+
+
+def test_temperatures_stay_lazy_and_stream_into_the_phase_diagram(gadget4_path):
+    from hydrotools.post.physics import temperature
+    from hydrotools.post.profiles import phase_diagram
+
+    gas = open_snapshot(gadget4_path).particles(0, chunk_size=300)
+    model = CoolingModel(0.76, uvb_from_name("treecool"), 0.0)
+    done = []
+    T = temperature(gas, model, chunk_size=97, progress=done.append)
+    assert done == []  # nothing solved yet
+    streamed = phase_diagram(gas["Density"].data, T, gas["Masses"].data, bins=20)
+    assert done[-1] == 2 * 1262  # the extent, then the histogram
+    T_all = cooling_per_particle(gas, model)["T"].values
+    np.testing.assert_array_equal(T.compute(), T_all)
+    whole = phase_diagram(gas["Density"].values, T_all, gas["Masses"].values, bins=20)
+    # the same bins for every particle: particle counts per bin agree exactly, the bin
+    # masses (summed per block, then over the blocks) to round-off
+    ones = np.ones(1262)
+    counts = phase_diagram(gas["Density"].data, T, ones, bins=20)["mass"].values
+    np.testing.assert_array_equal(
+        counts, phase_diagram(gas["Density"].values, T_all, ones, bins=20)["mass"].values
+    )
+    np.testing.assert_allclose(streamed["mass"].values, whole["mass"].values, rtol=1e-13)
+    np.testing.assert_array_equal(streamed["log_T"].values, whole["log_T"].values)

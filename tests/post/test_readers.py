@@ -233,3 +233,66 @@ def test_lazy_fields_compute_in_worker_processes(gadget4_path):
     with dask.config.set(scheduler="processes", num_workers=2):
         total = float(gas["Density"].sum().compute())
     assert total == pytest.approx(rho.sum(), rel=1e-12)
+
+
+def test_each_code_has_its_reader(swift_path, gadget4_path, tmp_path):
+    from hydrotools.io.readers import READERS, reader_for
+    from hydrotools.io.readers.gadget import GadgetReader
+    from tests.post.helpers import lattice_snapshot
+
+    ours = lattice_snapshot(tmp_path / "ours.hdf5", n=4)
+    found = {p: type(reader_for(p)).__name__ for p in (swift_path, gadget4_path, ours)}
+    assert list(found.values()) == ["SwiftReader", "GadgetReader", "HydrotoolsReader"]
+    assert READERS[-1] is GadgetReader  # the dialect of last resort comes last
+
+
+def test_meta_holds_the_scalings_of_each_dataset(swift_path, cosmo_path):
+    """The a and h exponents each file states are parsed once into the meta (issue 20's
+    comoving conversions start from them)."""
+    swift = open_snapshot(swift_path).meta
+    rho = swift.parts[0][0].fields["Density"].units
+    assert (rho.a_exponent, rho.h_exponent, rho.string) == (-3.0, 0.0, "g cm^-3")
+    assert swift.parts[0][0].fields["Density"].stored == "Densities"
+    cosmo = open_snapshot(cosmo_path).meta
+    assert cosmo.comoving and cosmo.scale_factor == pytest.approx(0.49892, rel=1e-5)
+    assert cosmo.hubble == pytest.approx(0.678)
+    fields = cosmo.parts[0][0].fields
+    # GADGET-4's own attributes: rho_phys = rho a^-3 h^2, x_phys = x a / h, v_pec = v a^1/2
+    assert (fields["Density"].units.a_exponent, fields["Density"].units.h_exponent) == (-3, 2)
+    assert (fields["Coordinates"].units.a_exponent, fields["Velocities"].units.a_exponent) == (
+        1.0,
+        0.5,
+    )
+    # a dimensionless field without attributes: units unknown in a comoving run, said so
+    assert "a and h scalings unknown" in str(fields["ParticleIDs"].units)
+    # the physical box: 10 Mpc/h comoving x a / h
+    np.testing.assert_allclose(cosmo.box_cm, 1e4 * KPC_CM * 0.49892427 / 0.678, rtol=1e-7)
+
+
+def test_unit_strings_are_astropy_units():
+    from fractions import Fraction
+
+    import astropy.units as u
+
+    from hydrotools.io.readers.base import cgs_unit, unit_string
+
+    # SWIFT's float32 exponent of the entropy's mass, -0.6666666, is the fraction -2/3
+    assert unit_string(cgs_unit(mass=np.float32(-2 / 3), length=4, time=-2)) == "g^-2/3 cm^4 s^-2"
+    assert cgs_unit(mass=np.float32(-2 / 3)) == u.g ** Fraction(-2, 3)
+    assert unit_string(u.erg / u.g) == "cm^2 s^-2" and unit_string(cgs_unit()) == "1"
+    with pytest.raises(ValueError, match="not a product of cgs base units"):
+        unit_string(u.Msun / u.yr)
+
+
+def test_eager_read_gives_the_stored_arrays(swift_path, tmp_path):
+    from hydrotools.io import read_snapshot
+    from tests.post.helpers import lattice_snapshot
+
+    snap = read_snapshot(swift_path)
+    with h5py.File(swift_path) as f:
+        stored = f["PartType0/SmoothingLengths"][:]
+    # GADGET-4 names, values and dtypes as stored (h, not H; float32)
+    np.testing.assert_array_equal(snap["gas"]["SmoothingLength"], stored)
+    assert snap["gas"]["SmoothingLength"].dtype == np.float32 and snap["stars"] == {}
+    ours = read_snapshot(lattice_snapshot(tmp_path / "l.hdf5", n=4))
+    assert ours["parameters"] == {"kernel": "cubic"} and ours["gas"]["Density"].dtype == float
