@@ -296,3 +296,17 @@ def test_eager_read_gives_the_stored_arrays(swift_path, tmp_path):
     assert snap["gas"]["SmoothingLength"].dtype == np.float32 and snap["stars"] == {}
     ours = read_snapshot(lattice_snapshot(tmp_path / "l.hdf5", n=4))
     assert ours["parameters"] == {"kernel": "cubic"} and ours["gas"]["Density"].dtype == float
+
+
+def test_swift_masses_from_the_mass_table(swift_path, tmp_path):
+    path = tmp_path / "swift.hdf5"
+    shutil.copy(swift_path, path)
+    with h5py.File(path, "a") as f:
+        del f["PartType0/Masses"]
+        table = np.zeros(7)
+        table[0] = 2 / 4096
+        f["Header"].attrs["MassTable"] = table
+    gas = open_snapshot(path).particles(0, ["Masses"])
+    # SWIFT's internal units here are cgs: the MassTable entry in U_M = 1 g
+    np.testing.assert_array_equal(gas["Masses"].values, 2 / 4096)
+    assert gas["Masses"].attrs["units"] == "g"

@@ -49,6 +49,11 @@ _EXPONENTS = ("U_M", "U_L", "U_t", "U_T", "U_I")
 _FACTOR = "Conversion factor to physical CGS (including cosmological corrections)"
 
 
+def _without_attributes_mass(attrs: dict[str, Any], name: str) -> bool:
+    """Masses without unit attributes (from the MassTable): U_M, as GADGET's table has it."""
+    return name == "Masses" and not attrs
+
+
 class SwiftReader(Reader):
     code = "SWIFT"
     names = SWIFT_NAMES
@@ -96,6 +101,8 @@ class SwiftReader(Reader):
     def field_units(
         self, where: str, attrs: dict[str, Any], name: str, context: dict[str, Any]
     ) -> FieldUnits:
+        if _without_attributes_mass(attrs, name):  # Header/MassTable: in U_M, no a or h
+            return FieldUnits.cgs(cgs_unit(mass=1), context["units"]["UnitMass_in_g"], 0.0, 0.0)
         if "U_L exponent" not in attrs:
             raise UnknownUnits(f"{where}: units unknown (no unit attributes)")
         exps = []
