@@ -9,14 +9,14 @@ import pytest
 
 from hydrotools.constants import M_SUN, YEAR
 from hydrotools.errors import InputError
-from hydrotools.io.snapshots import open_snapshot
+from hydrotools.io import open_snapshot
 
 KPC_CM = 3.085678e21  # the GADGET-4 file's UnitLength_in_cm (its README)
 
 
 def test_swift_snapshot(swift_path):
     snap = open_snapshot(swift_path)
-    assert snap.code == "SWIFT" and snap.counts == {0: 4096} and snap.time == 0.05
+    assert snap.meta.code == "SWIFT" and snap.meta.counts == {0: 4096} and snap.meta.time == 0.05
     gas = snap.particles(0)
     for var in gas.data_vars.values():
         assert var.attrs["units"] and var.attrs["long_name"]
@@ -38,8 +38,8 @@ def test_swift_snapshot(swift_path):
 
 def test_gadget4_snapshot(gadget4_path):
     snap = open_snapshot(gadget4_path)
-    assert snap.code == "GADGET-4" and snap.counts == {0: 1262, 4: 2834}
-    np.testing.assert_allclose(snap.box, KPC_CM)
+    assert snap.meta.code == "GADGET-4" and snap.meta.counts == {0: 1262, 4: 2834}
+    np.testing.assert_allclose(snap.meta.box_cm, KPC_CM)
     gas = snap.particles(0)
     with h5py.File(gadget4_path) as f:
         rho = f["PartType0/Density"][:].astype(float)
@@ -93,7 +93,7 @@ def test_multi_file_snapshot_matches_single_file(gadget4_path, tmp_path):
     whole = open_snapshot(gadget4_path)
     for name in ("snap_007.0.hdf5", "snap_007.2.hdf5", "snap_007"):
         parts = open_snapshot(tmp_path / name)
-        assert len(parts.files) == 3 and parts.counts == whole.counts
+        assert len(parts.meta.files) == 3 and parts.meta.counts == whole.meta.counts
     for t in (0, 4):
         a = whole.particles(t, chunk_size=500)
         b = parts.particles(t, chunk_size=500)
@@ -190,7 +190,7 @@ def test_swift_without_kernel_gamma(swift_path, tmp_path):
 
 
 def test_our_own_snapshot(tmp_path):
-    from hydrotools.io.snapshots import write_snapshot
+    from hydrotools.io import write_snapshot
 
     n = 10
     rng = np.random.default_rng(2)
@@ -215,7 +215,7 @@ def test_our_own_snapshot(tmp_path):
         parameters={"kernel": "wendland_c2"},
     )
     snap = open_snapshot(path)
-    assert snap.code == "hydrotools" and snap.kernel == "wendland_c2"
+    assert snap.meta.code == "hydrotools" and snap.meta.kernel == "wendland_c2"
     ds = snap.particles(0)
     np.testing.assert_allclose(ds["Density"].values, 3.0 / 2.0**3)
     np.testing.assert_allclose(ds["InternalEnergy"].values, 25.0)
@@ -233,3 +233,80 @@ def test_lazy_fields_compute_in_worker_processes(gadget4_path):
     with dask.config.set(scheduler="processes", num_workers=2):
         total = float(gas["Density"].sum().compute())
     assert total == pytest.approx(rho.sum(), rel=1e-12)
+
+
+def test_each_code_has_its_reader(swift_path, gadget4_path, tmp_path):
+    from hydrotools.io.readers import READERS, reader_for
+    from hydrotools.io.readers.gadget import GadgetReader
+    from tests.post.helpers import lattice_snapshot
+
+    ours = lattice_snapshot(tmp_path / "ours.hdf5", n=4)
+    found = {p: type(reader_for(p)).__name__ for p in (swift_path, gadget4_path, ours)}
+    assert list(found.values()) == ["SwiftReader", "GadgetReader", "HydrotoolsReader"]
+    assert READERS[-1] is GadgetReader  # the dialect of last resort comes last
+
+
+def test_meta_holds_the_scalings_of_each_dataset(swift_path, cosmo_path):
+    """The a and h exponents each file states are parsed once into the meta (issue 20's
+    comoving conversions start from them)."""
+    swift = open_snapshot(swift_path).meta
+    rho = swift.parts[0][0].fields["Density"].units
+    assert (rho.a_exponent, rho.h_exponent, rho.string) == (-3.0, 0.0, "g cm^-3")
+    assert swift.parts[0][0].fields["Density"].stored == "Densities"
+    cosmo = open_snapshot(cosmo_path).meta
+    assert cosmo.comoving and cosmo.scale_factor == pytest.approx(0.49892, rel=1e-5)
+    assert cosmo.hubble == pytest.approx(0.678)
+    fields = cosmo.parts[0][0].fields
+    # GADGET-4's own attributes: rho_phys = rho a^-3 h^2, x_phys = x a / h, v_pec = v a^1/2
+    assert (fields["Density"].units.a_exponent, fields["Density"].units.h_exponent) == (-3, 2)
+    assert (fields["Coordinates"].units.a_exponent, fields["Velocities"].units.a_exponent) == (
+        1.0,
+        0.5,
+    )
+    # a dimensionless field without attributes: units unknown in a comoving run, said so
+    assert "a and h scalings unknown" in str(fields["ParticleIDs"].units)
+    # the physical box: 10 Mpc/h comoving x a / h
+    np.testing.assert_allclose(cosmo.box_cm, 1e4 * KPC_CM * 0.49892427 / 0.678, rtol=1e-7)
+
+
+def test_unit_strings_are_astropy_units():
+    from fractions import Fraction
+
+    import astropy.units as u
+
+    from hydrotools.io.readers.base import cgs_unit, unit_string
+
+    # SWIFT's float32 exponent of the entropy's mass, -0.6666666, is the fraction -2/3
+    assert unit_string(cgs_unit(mass=np.float32(-2 / 3), length=4, time=-2)) == "g^-2/3 cm^4 s^-2"
+    assert cgs_unit(mass=np.float32(-2 / 3)) == u.g ** Fraction(-2, 3)
+    assert unit_string(u.erg / u.g) == "cm^2 s^-2" and unit_string(cgs_unit()) == "1"
+    with pytest.raises(ValueError, match="not a product of cgs base units"):
+        unit_string(u.Msun / u.yr)
+
+
+def test_eager_read_gives_the_stored_arrays(swift_path, tmp_path):
+    from hydrotools.io import read_snapshot
+    from tests.post.helpers import lattice_snapshot
+
+    snap = read_snapshot(swift_path)
+    with h5py.File(swift_path) as f:
+        stored = f["PartType0/SmoothingLengths"][:]
+    # GADGET-4 names, values and dtypes as stored (h, not H; float32)
+    np.testing.assert_array_equal(snap["gas"]["SmoothingLength"], stored)
+    assert snap["gas"]["SmoothingLength"].dtype == np.float32 and snap["stars"] == {}
+    ours = read_snapshot(lattice_snapshot(tmp_path / "l.hdf5", n=4))
+    assert ours["parameters"] == {"kernel": "cubic"} and ours["gas"]["Density"].dtype == float
+
+
+def test_swift_masses_from_the_mass_table(swift_path, tmp_path):
+    path = tmp_path / "swift.hdf5"
+    shutil.copy(swift_path, path)
+    with h5py.File(path, "a") as f:
+        del f["PartType0/Masses"]
+        table = np.zeros(7)
+        table[0] = 2 / 4096
+        f["Header"].attrs["MassTable"] = table
+    gas = open_snapshot(path).particles(0, ["Masses"])
+    # SWIFT's internal units here are cgs: the MassTable entry in U_M = 1 g
+    np.testing.assert_array_equal(gas["Masses"].values, 2 / 4096)
+    assert gas["Masses"].attrs["units"] == "g"
