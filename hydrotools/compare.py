@@ -10,9 +10,7 @@ theory (:func:`hydrotools.exact.kelvin_helmholtz.linear_growth_rate`).
 
 from __future__ import annotations
 
-import tempfile
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -79,22 +77,15 @@ def sod_grid(cells: int = 200) -> dict[str, Any]:
 
 
 def _sph_run(overrides: list[str]) -> tuple[list[dict], float, int]:
-    from hydrotools.io.snapshots import read_snapshot
+    """An SPH run with its snapshots in memory: the snapshots, wall-clock seconds, steps."""
     from hydrotools.sph.config import SPHRunConfig
     from hydrotools.sph.simulation import run
 
     cfg = load_config(SPHRunConfig, None, overrides)
-    with tempfile.TemporaryDirectory() as tmp:
-        steps = [0]
-
-        def count(step: int, t: float, dt: float) -> None:
-            steps[0] = step
-
-        start = time.perf_counter()
-        run(cfg, Path(tmp), progress=count)
-        seconds = time.perf_counter() - start
-        snaps = [read_snapshot(f) for f in sorted(Path(tmp).glob("snapshot_*.hdf5"))]
-    return snaps, seconds, steps[0]
+    start = time.perf_counter()
+    r = run(cfg)
+    seconds = time.perf_counter() - start
+    return r.snapshots, seconds, r.steps
 
 
 def sod_sph(resolution: int = 400) -> dict[str, Any]:

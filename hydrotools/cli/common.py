@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import shlex
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -92,6 +93,27 @@ def prepare_run_folder(
     if force and not resume:
         for f in [*existing, *(out / name for name in also)]:
             f.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def run_progress(label: str, t_end: float) -> Iterator[Callable[[int, float, float], None]]:
+    """A progress bar over simulation time 0..``t_end`` (in 1000 parts, with an ETA and the
+    current step); yields the ``progress(step, t, dt)`` callback of a run."""
+    status = {"text": ""}
+    with click.progressbar(
+        length=1000, label=label, show_eta=True, item_show_func=lambda _: status["text"]
+    ) as bar:
+        done = 0
+
+        def progress(step: int, t: float, dt: float) -> None:
+            nonlocal done
+            k = int(1000 * t / t_end)
+            if k > done:
+                status["text"] = f"step {step} t={t:.4g}/{t_end:g} dt={dt:.2e}"
+                bar.update(k - done)
+                done = k
+
+        yield progress
 
 
 def load(cls: type[T], config_path: Path | None, overrides: tuple[str, ...]) -> T:

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import command_line, load, prepare_run_folder
+from hydrotools.cli.common import command_line, load, prepare_run_folder, run_progress
 from hydrotools.grid.config import GridRunConfig
-from hydrotools.grid.simulation import floor_report, output_times, run
+from hydrotools.grid.simulation import floor_report, run
 
 
 @click.group()
@@ -43,23 +43,8 @@ def run_cmd(config_path, output, overrides, resume, force):
     cfg = load(GridRunConfig, config_path, overrides)
     out = output or Path("results") / "grid" / config_path.stem
     prepare_run_folder(out, "output_*.nc", "outputs", resume, force, also=("diagnostics.nc",))
-    t_end = float(output_times(cfg)[-1])
-    status = {"text": ""}
-    with click.progressbar(
-        length=1000,
-        label=f"grid {cfg.problem} {'x'.join(map(str, cfg.cells))}",
-        show_eta=True,
-        item_show_func=lambda _: status["text"],
-    ) as bar:
-        done = [0]
-
-        def progress(step: int, t: float, dt: float) -> None:
-            k = int(1000 * t / t_end)
-            if k > done[0]:
-                status["text"] = f"step {step} t={t:.4g}/{t_end:g} dt={dt:.2e}"
-                bar.update(k - done[0])
-                done[0] = k
-
+    label = f"grid {cfg.problem} {'x'.join(map(str, cfg.cells))}"
+    with run_progress(label, cfg.t_end) as progress:
         result = run(cfg, out, resume=resume, progress=progress, command=command_line())
     click.echo(
         f"wrote {cfg.n_outputs + 1} outputs and diagnostics.nc to {out} "

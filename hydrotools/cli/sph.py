@@ -7,13 +7,13 @@ from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import load, prepare_run_folder
+from hydrotools.cli.common import command_line, load, prepare_run_folder, run_progress
 from hydrotools.errors import InputError
 from hydrotools.io import check_output
 from hydrotools.io.snapshots import read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
-from hydrotools.sph.simulation import run, snapshot_times
+from hydrotools.sph.simulation import run
 
 
 @click.group()
@@ -48,27 +48,12 @@ def run_cmd(config_path, output, overrides, resume, force):
     cfg = load(SPHRunConfig, config_path, overrides)
     out = output or Path("results") / "sph" / config_path.stem
     prepare_run_folder(out, "snapshot_*.hdf5", "snapshots", resume, force)
-    t_end = float(snapshot_times(cfg)[-1])
-    status = {"text": ""}
-    with click.progressbar(
-        length=1000,
-        label=f"sph {cfg.problem} {cfg.dim}-D",
-        show_eta=True,
-        item_show_func=lambda _: status["text"],
-    ) as bar:
-        done = [0]
-
-        def progress(step: int, t: float, dt: float) -> None:
-            k = int(1000 * t / t_end)
-            if k > done[0]:
-                status["text"] = f"step {step} t={t:.4g}/{t_end:g} dt={dt:.2e}"
-                bar.update(k - done[0])
-                done[0] = k
-
-        p = run(cfg, out, resume=resume, progress=progress)
-    n_snap = len(snapshot_times(cfg))
+    with run_progress(f"sph {cfg.problem} {cfg.dim}-D", cfg.t_end) as progress:
+        r = run(cfg, out, resume=resume, progress=progress, command=command_line())
+    p = r.particles
     click.echo(
-        f"wrote {n_snap} snapshots and diagnostics.nc to {out} (t = {p.time:g}, {p.n} particles)"
+        f"wrote {cfg.n_snapshots} snapshots and diagnostics.nc to {out} "
+        f"(t = {p.time:g}, {p.n} particles)"
     )
 
 

@@ -8,7 +8,10 @@ step the box totals of mass, momentum and energy, dt, the cumulative floor and f
 counters and, for ``kh``, the amplitude of the seeded mode. :func:`read_outputs` joins the
 outputs along time. ``resume=True`` continues from the last output in the folder; the state,
 the step count (which orders the split sweeps) and the counters are read back, so a resumed
-run reaches the state an uninterrupted one would.
+run reaches the state an uninterrupted one would. The loop over the output times, the
+diagnostics dataset and resume are :func:`hydrotools.runloop.run_loop`'s; this module plugs
+in the state (:class:`GridSimulation`) and the outputs' layout. Without an output folder the
+outputs stay in memory.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from hydrotools.grid.solver import (
     totals,
 )
 from hydrotools.io.datasets import open_dataset, write_dataset
+from hydrotools.runloop import DiagnosticsLayout, OutputFormat, run_loop
 
 AXES = ("x", "y", "z")
 CONSERVED = (
@@ -61,6 +65,9 @@ class GridRun:
     steps : int
     counters : Counters
     diagnostics : xarray.Dataset
+    outputs : list of xarray.Dataset
+        Without an output folder, every output in memory (as :func:`state_dataset` makes
+        them); empty when they were written.
     """
 
     U: np.ndarray
@@ -70,6 +77,7 @@ class GridRun:
     steps: int
     counters: Counters
     diagnostics: xr.Dataset
+    outputs: list[xr.Dataset] = dataclasses.field(default_factory=list)
 
     def fields(self) -> dict[str, np.ndarray]:
         """Interior rho, vx, vy, vz, p (each of shape ``mesh.cells``)."""
@@ -93,7 +101,7 @@ def state_dataset(
 ) -> xr.Dataset:
     """One output: conserved and primitive fields over (time, x[, y, z]) with units."""
     dims = ("time", *AXES[: mesh.dim])
-    q = U[mesh.interior].reshape(5, *mesh.cells)
+    q = U[mesh.interior].reshape(5, *mesh.cells).copy()  # not a view of the evolving state
     data = {
         name: (dims, q[k][None], {"long_name": long, "units": unit})
         for k, (name, long, unit) in enumerate(CONSERVED)
@@ -135,10 +143,7 @@ def _diag_row(
     return row
 
 
-DIAG_FIELDS = (*TOTALS, "dt", *COUNTER_NAMES, "kh_amplitude")
-
-
-def _diag_dataset(rows: list[dict[str, float]]) -> xr.Dataset:
+def _diagnostics_layout() -> DiagnosticsLayout:
     units = {n: "internal" for n in TOTALS}
     units.update(dt="internal time", kh_amplitude="internal velocity")
     units.update({n: "1" for n in COUNTER_NAMES})
@@ -150,13 +155,7 @@ def _diag_dataset(rows: list[dict[str, float]]) -> xr.Dataset:
         pressure_floor="cells raised to the pressure floor so far",
         first_order_fallback="cells reconstructed at first order after unphysical face values",
     )
-    t = np.array([r["time"] for r in rows])
-    data = {
-        n: ("time", np.array([r[n] for r in rows]), {"long_name": longs[n], "units": units[n]})
-        for n in DIAG_FIELDS
-    }
-    coords = {"time": ("time", t, {"long_name": "simulation time", "units": "internal time"})}
-    return xr.Dataset(data, coords=coords)
+    return DiagnosticsLayout(units=units, time_units="internal time", long_names=longs)
 
 
 def read_outputs(out_dir: str | Path) -> xr.Dataset:
@@ -173,39 +172,78 @@ def read_outputs(out_dir: str | Path) -> xr.Dataset:
     return xr.concat([open_dataset(f) for f in files], dim="time", combine_attrs="drop_conflicts")
 
 
-def _resume_state(
-    cfg: GridRunConfig, out_dir: Path, mesh: Mesh, times: np.ndarray
-) -> tuple[np.ndarray, float, int, Counters, list[dict[str, float]], int]:
-    files = sorted(out_dir.glob("output_*.nc"))
-    if not files:
-        raise DataFileError(f"--resume: no output in {out_dir}")
-    last = open_dataset(files[-1])
-    t = float(last["time"].values[0])
-    k = len(files) - 1
-    if k >= len(times) or not np.isclose(times[k], t, rtol=1e-12, atol=0.0):
-        at = f"{times[k]:g}" if k < len(times) else "nowhere (too few outputs)"
-        raise InputError(
-            f"--resume: {files[-1].name} is at t = {t:g}, but the config puts output {k} at "
-            f"t = {at}; keep t_end / n_outputs so that the earlier output times stay the same"
+class GridSimulation:
+    """A grid run's state as :func:`hydrotools.runloop.run_loop` drives it.
+
+    Parameters
+    ----------
+    cfg : GridRunConfig
+    last : xarray.Dataset, optional
+        An output of :func:`run` to restart from (state, step count and counters); None
+        starts from the configured initial state.
+
+    Raises
+    ------
+    InputError
+        For a bad initial state, or an output whose mesh is not the configured one.
+    """
+
+    def __init__(self, cfg: GridRunConfig, last: xr.Dataset | None = None) -> None:
+        self.scheme = scheme = scheme_from_config(cfg)
+        self.mesh = mesh = mesh_from_config(cfg, scheme)
+        self.max_steps = cfg.max_steps
+        self.kh = cfg.problem == "kh"
+        if last is None:
+            self.U = initial_state(cfg, mesh)
+            self.time, self.steps, self.counters = 0.0, 0, Counters()
+            return
+        cells = tuple(last.sizes[a] for a in AXES[: mesh.dim])
+        if cells != mesh.cells:
+            name = Path(last.encoding.get("source", "the last output")).name
+            raise InputError(f"--resume: {name} has {cells} cells; the config {mesh.cells}")
+        self.U = np.zeros(mesh.shape)
+        shape = self.U[mesh.interior].shape[1:]
+        for v, (name, _, _) in enumerate(CONSERVED):
+            self.U[(v, *mesh.interior[1:])] = last[name].values[0].reshape(shape)
+        self.time = _output_time(last)
+        self.steps = int(last.attrs["step"])
+        self.counters = Counters(**{n: int(last.attrs[n]) for n in COUNTER_NAMES})
+
+    def start_row(self) -> dict[str, float]:
+        """The diagnostics of the current state (dt = 0)."""
+        return _diag_row(self.U, self.mesh, self.scheme, self.time, 0.0, self.counters, self.kh)
+
+    def advance(self, t_target: float, on_step: Callable[[dict[str, float]], None]) -> None:
+        """Step to exactly ``t_target`` (:func:`hydrotools.grid.solver.evolve`).
+
+        Raises
+        ------
+        ConvergenceError
+            If the state becomes invalid or ``max_steps`` is exceeded.
+        """
+
+        def step_done(_: int, t: float, dt: float) -> None:
+            on_step(_diag_row(self.U, self.mesh, self.scheme, t, dt, self.counters, self.kh))
+
+        self.time, self.steps = evolve(
+            self.U,
+            self.mesh,
+            self.scheme,
+            self.time,
+            t_target,
+            self.counters,
+            self.steps,
+            self.max_steps,
+            step_done,
         )
-    cells = tuple(last.sizes[a] for a in AXES[: mesh.dim])
-    if cells != mesh.cells:
-        raise InputError(f"--resume: {files[-1].name} has {cells} cells; the config {mesh.cells}")
-    U = np.zeros(mesh.shape)
-    shape = U[mesh.interior].shape[1:]
-    for v, (name, _, _) in enumerate(CONSERVED):
-        U[(v, *mesh.interior[1:])] = last[name].values[0].reshape(shape)
-    counters = Counters(**{n: int(last.attrs[n]) for n in COUNTER_NAMES})
-    rows: list[dict[str, float]] = []
-    diag = out_dir / "diagnostics.nc"
-    if diag.exists():
-        old = open_dataset(diag)
-        old = old.sel(time=old["time"] <= t * (1 + 1e-14))
-        rows = [
-            {"time": float(tt), **{n: float(old[n].values[i]) for n in DIAG_FIELDS}}
-            for i, tt in enumerate(old["time"].values)
-        ]
-    return U, t, int(last.attrs["step"]), counters, rows, k + 1
+
+    def output(self) -> xr.Dataset:
+        """The current state as one output (:func:`state_dataset`)."""
+        return state_dataset(self.U, self.mesh, self.scheme, self.time, self.steps, self.counters)
+
+
+def _output_time(ds: xr.Dataset) -> float:
+    return float(ds["time"].values[0])
 
 
 def run(
@@ -221,7 +259,8 @@ def run(
     ----------
     cfg : GridRunConfig
     out_dir : str or Path, optional
-        Folder for ``output_NNNN.nc`` and ``diagnostics.nc``; None keeps everything in memory.
+        Folder for ``output_NNNN.nc`` and ``diagnostics.nc``; None keeps the outputs in memory
+        (:attr:`GridRun.outputs`) and writes nothing.
     resume : bool
         Continue from the last output in ``out_dir``.
     progress : callable, optional
@@ -236,46 +275,42 @@ def run(
     ConvergenceError
         If the state becomes invalid or ``max_steps`` is exceeded.
     """
-    scheme = scheme_from_config(cfg)
-    mesh = mesh_from_config(cfg, scheme)
-    times = output_times(cfg)
     params = describe(cfg)
-    kh = cfg.problem == "kh"
-    out = Path(out_dir) if out_dir is not None else None
-    if resume:
-        if out is None:
-            raise InputError("resume needs an output folder")
-        U, t, steps, counters, rows, next_out = _resume_state(cfg, out, mesh, times)
-    else:
-        U = initial_state(cfg, mesh)
-        t, steps, counters, rows, next_out = 0.0, 0, Counters(), [], 0
-    if not rows:
-        rows.append(_diag_row(U, mesh, scheme, t, 0.0, counters, kh))
 
-    def on_step(n: int, time: float, dt: float) -> None:
-        rows.append(_diag_row(U, mesh, scheme, time, dt, counters, kh))
-        if progress is not None:
-            progress(n, time, dt)
+    def write(ds: xr.Dataset, path: Path) -> Path:
+        return write_dataset(ds, path, parameters=params, command=command)
 
-    def write(k: int) -> None:
-        if out is None:
-            return
-        ds = state_dataset(U, mesh, scheme, t, steps, counters)
-        write_dataset(ds, out / f"output_{k:04d}.nc", parameters=params, command=command)
-        write_dataset(
-            _diag_dataset(rows),
-            out / "diagnostics.nc",
-            parameters=params,
-            command=command,
-            force=True,
-        )
-
-    for k in range(next_out, len(times)):
-        t, steps = evolve(
-            U, mesh, scheme, t, float(times[k]), counters, steps, cfg.max_steps, on_step
-        )
-        write(k)
-    return GridRun(U, mesh, scheme, t, steps, counters, _diag_dataset(rows))
+    outputs = OutputFormat(
+        name="output_{:04d}.nc",
+        glob="output_*.nc",
+        noun="output",
+        count_key="n_outputs",
+        write=write,
+        read=open_dataset,
+        time=_output_time,
+    )
+    result = run_loop(
+        lambda last, _: GridSimulation(cfg, last),
+        output_times(cfg),
+        outputs,
+        _diagnostics_layout(),
+        out_dir,
+        resume=resume,
+        parameters=params,
+        command=command,
+        progress=progress,
+    )
+    sim = result.simulation
+    return GridRun(
+        sim.U,
+        sim.mesh,
+        sim.scheme,
+        sim.time,
+        sim.steps,
+        sim.counters,
+        result.diagnostics,
+        result.outputs,
+    )
 
 
 def floor_report(counters: Counters) -> str:

@@ -1,14 +1,17 @@
-"""The SPH run loop: problems from a config, snapshots, diagnostics, resume.
+"""SPH runs from a config: problems, the state the shared run loop advances, snapshots.
 
-A run writes ``snapshot_NNN.hdf5`` (GADGET-4 format, :mod:`hydrotools.io.snapshots`) at
+:func:`run` drives an :class:`SPHSimulation` through :func:`hydrotools.runloop.run_loop`. A
+run writes ``snapshot_NNN.hdf5`` (GADGET-4 format, :mod:`hydrotools.io.snapshots`) at
 ``n_snapshots`` evenly spaced times and ``diagnostics.nc`` (conserved quantities, step size and
-neighbour counts per step). Every file is written atomically. ``resume=True`` restarts from the
-last snapshot in the folder; because the state is stored in float64 and the force sums run in
-a fixed order, the resumed run reaches the same state as an uninterrupted one.
+neighbour counts per step), every file atomically; without an output folder the snapshots
+stay in memory. ``resume=True`` restarts from the last snapshot in the folder; because the
+state is stored in float64 and the force sums run in a fixed order, the resumed run reaches
+the same state as an uninterrupted one.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -20,8 +23,8 @@ from hydrotools.config import describe
 from hydrotools.constants import M_PROTON, M_SUN, YEAR
 from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
-from hydrotools.io.datasets import open_dataset, write_dataset
 from hydrotools.io.snapshots import read_snapshot, write_snapshot
+from hydrotools.runloop import DiagnosticsLayout, OutputFormat, run_loop
 from hydrotools.sph import forces as F
 from hydrotools.sph import ics
 from hydrotools.sph.config import SPHRunConfig
@@ -199,18 +202,6 @@ def particles_from_snapshot(snap: dict) -> Particles:
     return p
 
 
-DIAG_NAMES = (
-    "mass",
-    "momentum_x",
-    "momentum_y",
-    "momentum_z",
-    "angular_momentum_x",
-    "angular_momentum_y",
-    "angular_momentum_z",
-    "kinetic_energy",
-    "thermal_energy",
-    "total_energy",
-)
 #: running totals of the subgrid physics, carried over a resume
 CUMULATIVE = (
     "radiated_energy",
@@ -271,9 +262,8 @@ def _diag_row(
     return row
 
 
-def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset:
-    """The diagnostics over time, with units derived from the run's unit system."""
-    t = np.array([r["time"] for r in rows])
+def _diagnostics_layout(units: UnitSystem) -> DiagnosticsLayout:
+    """Units of the diagnostics, derived from the run's unit system."""
     U = units
     energy = f"{U.energy:.7g} erg"
     mass = f"{U.mass:.7g} g"
@@ -304,7 +294,7 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
     for ax in "xyz":
         unit_of[f"momentum_{ax}"] = f"{U.mass * U.velocity:.7g} g cm s^-1"
         unit_of[f"angular_momentum_{ax}"] = f"{U.mass * U.length * U.velocity:.7g} g cm^2 s^-1"
-    long_name = {
+    long_names = {
         "mass": "total mass (gas and stars)",
         "sfr": "star formation rate of the gas (model rate)",
         "mean_temperature": "mass-weighted mean gas temperature",
@@ -317,18 +307,10 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
         "particle_updates": "particles that got new forces in the step",
         "n_off_table": "particles clamped to the cooling table (running total)",
     }
-    names = [n for n in rows[0] if n != "time"]
-    data = {
-        n: (
-            "time",
-            np.array([r[n] for r in rows]),
-            {"long_name": long_name.get(n, n.replace("_", " ")), "units": unit_of[n]},
-        )
-        for n in names
-    }
-    return xr.Dataset(
-        data,
-        coords={"time": ("time", t, {"long_name": "simulation time", "units": f"{U.time:.7g} s"})},
+    return DiagnosticsLayout(
+        units=unit_of,
+        time_units=f"{U.time:.7g} s",
+        long_names=long_names,
         attrs={
             "UnitLength_in_cm": U.length,
             "UnitMass_in_g": U.mass,
@@ -337,132 +319,247 @@ def _diag_dataset(rows: list[dict[str, float]], units: UnitSystem) -> xr.Dataset
     )
 
 
-def run(
-    cfg: SPHRunConfig,
-    out_dir: Path,
-    resume: bool = False,
-    progress: Callable[[int, float, float], None] | None = None,
-) -> Particles:
-    """Run the configured problem, writing snapshots and diagnostics into ``out_dir``."""
-    prm = scheme_params(cfg)
-    units = cfg.units.system()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    params = describe(cfg)
-    times = snapshot_times(cfg)
-    rows: list[dict[str, float]] = []
-    stars = Stars()
-    if resume:
-        snaps = sorted(out_dir.glob("snapshot_*.hdf5"))
-        if not snaps:
-            raise DataFileError(f"--resume: no snapshot in {out_dir}")
-        snap = read_snapshot(snaps[-1])
-        p = particles_from_snapshot(snap)
-        stars = Stars.from_snapshot(snap["stars"])
-        diag = out_dir / "diagnostics.nc"
-        if diag.exists():
-            old = open_dataset(diag)
-            old = old.sel(time=old["time"] <= p.time * (1 + 1e-14))
-            rows = old.to_dataframe().reset_index().to_dict("records")
-        k = len(snaps) - 1
-        if k >= len(times) or not np.isclose(times[k], p.time, rtol=1e-12, atol=0.0):
-            raise InputError(
-                f"--resume: {snaps[-1].name} is at t = {p.time:g}, but the config puts "
-                f"snapshot {k} at t = {times[k] if k < len(times) else float('nan'):g}; keep "
-                "t_end / n_snapshots so that the earlier snapshot times stay the same"
+class SPHSimulation:
+    """An SPH run's state as :func:`hydrotools.runloop.run_loop` drives it: the particles,
+    the stars, the subgrid physics with its running totals, and the step count.
+
+    Parameters
+    ----------
+    cfg : SPHRunConfig
+    snap : dict, optional
+        A snapshot written by :func:`run` (as :func:`read_snapshot` returns it) to restart
+        from; None starts from the configured initial conditions.
+    last_row : dict, optional
+        The last diagnostics row up to the snapshot's time: the subgrid running totals
+        continue from it.
+    """
+
+    def __init__(
+        self, cfg: SPHRunConfig, snap: dict | None = None, last_row: dict | None = None
+    ) -> None:
+        self.cfg = cfg
+        self.prm = prm = scheme_params(cfg)
+        self.units = cfg.units.system()
+        self.parameters = describe(cfg)
+        if snap is None:
+            p = initial_conditions(cfg, prm)
+            self.stars = Stars()
+        else:
+            p = particles_from_snapshot(snap)
+            self.stars = Stars.from_snapshot(snap["stars"])
+        self.particles = p
+        p.check(prm)
+        self.sub = None
+        if cfg.physics.active:
+            m0 = gas_particle_mass(cfg) if cfg.problem == "box" else float(np.mean(p.mass))
+            self.sub = Subgrid(cfg.physics, self.units, m0)
+        row = last_row or {}
+        self.totals = {k: float(row.get(k, 0.0)) for k in CUMULATIVE}
+        stars = self.stars
+        self.next_id = int(max(p.ids.max(), stars.ids.max() if stars.n else 0)) + 1
+        #: steps taken by this process (``max_steps`` bounds them)
+        self.steps = 0
+        if p.acc is None:  # fresh start (or a snapshot without the force state)
+            compute_forces(p, prm, grid=sort_by_cell(p, prm))
+            if cfg.problem == "box" and snap is None:
+                # start at exactly T0: the energy of the SPH density, not of the nominal one
+                _, u0 = box_state(cfg)
+                g1 = prm.gamma - 1.0
+                p.thermal = (
+                    g1 * u0 / p.rho**g1 if prm.formulation == F.ENTROPY else np.full(p.n, u0)
+                )
+                compute_forces(p, prm)
+
+    @property
+    def time(self) -> float:
+        """Simulation time (internal units)."""
+        return self.particles.time
+
+    def start_row(self) -> dict[str, float]:
+        """The diagnostics of the start; with subgrid physics after a step of zero length
+        (the rates and phases of the initial state)."""
+        if self.sub is not None:
+            _, self.next_id = self.sub.apply(
+                self.particles, self.stars, self.prm, 0.0, self.next_id
             )
-        next_snap = k + 1
-    else:
-        p = initial_conditions(cfg, prm)
-        next_snap = 0
-    p.check(prm)
-    sub = None
-    if cfg.physics.active:
-        m0 = gas_particle_mass(cfg) if cfg.problem == "box" else float(np.mean(p.mass))
-        sub = Subgrid(cfg.physics, units, m0)
-    totals = {k: float(rows[-1].get(k, 0.0)) if rows else 0.0 for k in CUMULATIVE}
-    next_id = int(max(p.ids.max(), stars.ids.max() if stars.n else 0)) + 1
-    if p.acc is None:  # fresh start (or a snapshot without the force state)
-        compute_forces(p, prm, grid=sort_by_cell(p, prm))
-        if cfg.problem == "box" and not resume:
-            # start at exactly T0: the energy of the SPH density, not of the nominal one
-            _, u0 = box_state(cfg)
-            g1 = prm.gamma - 1.0
-            p.thermal = g1 * u0 / p.rho**g1 if prm.formulation == F.ENTROPY else np.full(p.n, u0)
-            compute_forces(p, prm)
-    if not rows:
-        if sub is not None:  # a step of zero length: the rates and phases of the start
-            _, next_id = sub.apply(p, stars, prm, 0.0, next_id)
-        rows.append(_diag_row(p, prm, 0.0, stars, sub, totals, 0))
-    steps = 0
-    while next_snap < len(times):
-        target = times[next_snap]
+        return self._row(0.0, 0)
+
+    def _row(self, dt: float, updates: int) -> dict[str, float]:
+        return _diag_row(self.particles, self.prm, dt, self.stars, self.sub, self.totals, updates)
+
+    def advance(self, t_target: float, on_step: Callable[[dict[str, float]], None]) -> None:
+        """Step to exactly ``t_target`` (global steps: the last one cut to land on it;
+        individual steps: :func:`hydrotools.sph.timebins.advance`).
+
+        Raises
+        ------
+        ConvergenceError
+            If the step collapses below ``dt_min``, every gas particle turned into stars, or
+            the run takes more than ``max_steps`` steps.
+        """
+        p, prm, cfg = self.particles, self.prm, self.cfg
         if cfg.scheme.time_steps == "individual":
 
-            def on_step(dt_sys: float, updated: int) -> None:
-                rows.append(_diag_row(p, prm, dt_sys, stars, sub, totals, updated))
-                if progress is not None:
-                    progress(len(rows) - 1, p.time, dt_sys)
+            def step_done(dt_sys: float, updated: int) -> None:
+                on_step(self._row(dt_sys, updated))
 
-            steps += advance(p, prm, float(target), on_step, cfg.max_steps - steps)
-            p.time = float(target)
-            _write_outputs(out_dir, next_snap, p, prm, units, params, stars, sub, rows)
-            next_snap += 1
-            continue
-        dt = courant_step(p, prm)
-        if sub is not None:
-            dt = min(dt, sub.time_step(p, prm))
-        if not math.isfinite(dt) or dt < cfg.dt_min:
-            raise ConvergenceError(
-                f"the time step collapsed to {dt!r} (< dt_min = {cfg.dt_min!r}) at t = {p.time!r}"
-            )
-        hit = dt >= target - p.time
-        if hit:
-            dt = target - p.time
-        kdk_step(p, prm, dt)
-        if hit:
-            p.time = float(target)
-        stars.drift(dt, prm)
-        if sub is not None:
-            rep, next_id = sub.apply(p, stars, prm, dt, next_id)
-            totals["radiated_energy"] += rep.radiated_energy
-            totals["feedback_energy"] += rep.feedback_energy
-            totals["expected_stellar_mass"] += rep.expected_star_mass
-            totals["wind_mass"] += rep.wind_mass
-            totals["n_wind_launches"] += rep.n_winds
-            totals["n_off_table"] += rep.off_table
-            if p.n == 0:
-                raise ConvergenceError(f"every gas particle turned into stars by t = {p.time!r}")
-            if rep.n_stars or rep.n_winds:
-                # the accelerations were summed with the masses (and neighbours) before star
-                # formation and wind launches; recompute them so that the next kick keeps the
-                # pairwise antisymmetry, i.e. conserves momentum exactly
-                compute_forces(p, prm)
-        steps += 1
-        if steps > cfg.max_steps:
-            raise ConvergenceError(f"more than max_steps = {cfg.max_steps} steps")
-        rows.append(_diag_row(p, prm, dt, stars, sub, totals, p.n))
-        if progress is not None:
-            progress(steps, p.time, dt)
-        if hit:
-            _write_outputs(out_dir, next_snap, p, prm, units, params, stars, sub, rows)
-            next_snap += 1
-    return p
+            self.steps += advance(p, prm, t_target, step_done, cfg.max_steps - self.steps)
+            p.time = t_target
+            return
+        sub = self.sub
+        hit = False
+        while not hit:
+            dt = courant_step(p, prm)
+            if sub is not None:
+                dt = min(dt, sub.time_step(p, prm))
+            if not math.isfinite(dt) or dt < cfg.dt_min:
+                raise ConvergenceError(
+                    f"the time step collapsed to {dt!r} (< dt_min = {cfg.dt_min!r}) "
+                    f"at t = {p.time!r}"
+                )
+            hit = dt >= t_target - p.time
+            if hit:
+                dt = t_target - p.time
+            kdk_step(p, prm, dt)
+            if hit:
+                p.time = t_target
+            self.stars.drift(dt, prm)
+            if sub is not None:
+                self._subgrid(dt)
+            self.steps += 1
+            if self.steps > cfg.max_steps:
+                raise ConvergenceError(f"more than max_steps = {cfg.max_steps} steps")
+            on_step(self._row(dt, p.n))
+
+    def _subgrid(self, dt: float) -> None:
+        """Cooling and star formation over the step, added to the running totals."""
+        p = self.particles
+        rep, self.next_id = self.sub.apply(p, self.stars, self.prm, dt, self.next_id)
+        totals = self.totals
+        totals["radiated_energy"] += rep.radiated_energy
+        totals["feedback_energy"] += rep.feedback_energy
+        totals["expected_stellar_mass"] += rep.expected_star_mass
+        totals["wind_mass"] += rep.wind_mass
+        totals["n_wind_launches"] += rep.n_winds
+        totals["n_off_table"] += rep.off_table
+        if p.n == 0:
+            raise ConvergenceError(f"every gas particle turned into stars by t = {p.time!r}")
+        if rep.n_stars or rep.n_winds:
+            # the accelerations were summed with the masses (and neighbours) before star
+            # formation and wind launches; recompute them so that the next kick keeps the
+            # pairwise antisymmetry, i.e. conserves momentum exactly
+            compute_forces(p, self.prm)
+
+    def output(self) -> dict:
+        """The current snapshot, laid out as :func:`read_snapshot` returns one (copies)."""
+        p, prm = self.particles, self.prm
+        return {
+            "time": p.time,
+            "box": np.array(prm.length, dtype=float),
+            "periodic": prm.periodic,
+            "dim": prm.dim,
+            "units": self.units.gadget_attributes(),
+            "parameters": self.parameters,
+            "gas": {k: np.array(v) for k, v in _gas(p, prm, self.units).items()},
+            "stars": (
+                {k: np.array(v) for k, v in self.stars.snapshot().items()}
+                if self.sub is not None
+                else {}
+            ),
+        }
 
 
-def _write_outputs(out_dir, k, p, prm, units, params, stars, sub, rows) -> None:
-    """Snapshot ``k`` and the diagnostics so far (both atomically)."""
-    write_snapshot(
-        out_dir / f"snapshot_{k:03d}.hdf5",
-        time=p.time,
-        box=prm.length,
-        periodic=prm.periodic,
-        dim=prm.dim,
-        units=units.gadget_attributes(),
-        gas=_gas(p, prm, units),
-        parameters=params,
-        stars=stars.snapshot() if sub is not None else None,
+def _write_snapshot(snap: dict, path: Path) -> Path:
+    """Write a snapshot of :meth:`SPHSimulation.output` (atomically)."""
+    return write_snapshot(
+        path,
+        time=snap["time"],
+        box=snap["box"],
+        periodic=snap["periodic"],
+        dim=snap["dim"],
+        units=snap["units"],
+        gas=snap["gas"],
+        parameters=snap["parameters"],
+        stars=snap["stars"] or None,
     )
-    write_dataset(
-        _diag_dataset(rows, units), out_dir / "diagnostics.nc", parameters=params, force=True
+
+
+SNAPSHOTS = OutputFormat(
+    name="snapshot_{:03d}.hdf5",
+    glob="snapshot_*.hdf5",
+    noun="snapshot",
+    count_key="n_snapshots",
+    write=_write_snapshot,
+    read=read_snapshot,
+    time=lambda snap: snap["time"],
+)
+
+
+@dataclasses.dataclass
+class SPHRun:
+    """The end of :func:`run`.
+
+    Attributes
+    ----------
+    particles : Particles
+        The gas at the last output time.
+    stars : Stars
+    diagnostics : xarray.Dataset
+        The diagnostics over time (resumed rows included), as ``diagnostics.nc`` holds them.
+    snapshots : list of dict
+        Without an output folder, every snapshot in memory (as :func:`read_snapshot` returns
+        one); empty when they were written.
+    steps : int
+        Steps since the start of the run (system steps with individual time steps).
+    """
+
+    particles: Particles
+    stars: Stars
+    diagnostics: xr.Dataset
+    snapshots: list[dict]
+    steps: int
+
+
+def run(
+    cfg: SPHRunConfig,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+    progress: Callable[[int, float, float], None] | None = None,
+    command: str = "",
+) -> SPHRun:
+    """Run the configured problem: snapshots at :func:`snapshot_times` and diagnostics.
+
+    Parameters
+    ----------
+    cfg : SPHRunConfig
+    out_dir : str or Path, optional
+        Folder for ``snapshot_NNN.hdf5`` and ``diagnostics.nc``; None keeps the snapshots in
+        memory (:attr:`SPHRun.snapshots`) and writes nothing.
+    resume : bool
+        Continue from the last snapshot in ``out_dir``.
+    progress : callable, optional
+        ``progress(step, t, dt)`` after every step.
+    command : str
+        Command line stored in ``diagnostics.nc``.
+
+    Raises
+    ------
+    InputError
+        For bad particles or a resume whose snapshot times do not fit the config.
+    ConvergenceError
+        If the time step collapses or ``max_steps`` is exceeded.
+    """
+    units = cfg.units.system()
+    result = run_loop(
+        lambda snap, last_row: SPHSimulation(cfg, snap, last_row),
+        snapshot_times(cfg),
+        SNAPSHOTS,
+        _diagnostics_layout(units),
+        out_dir,
+        resume=resume,
+        parameters=describe(cfg),
+        command=command,
+        progress=progress,
     )
+    sim = result.simulation
+    return SPHRun(sim.particles, sim.stars, result.diagnostics, result.outputs, result.steps)

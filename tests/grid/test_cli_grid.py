@@ -5,11 +5,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import xarray as xr
 from click.testing import CliRunner
 
 from hydrotools.cli import main
+from hydrotools.cli.common import load
 from hydrotools.exact import solve_riemann
+from hydrotools.grid.config import GridRunConfig
 from hydrotools.grid.simulation import read_outputs
+from hydrotools.grid.simulation import run as grid_run
+from hydrotools.io import open_dataset
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "grid"
 
@@ -47,6 +52,25 @@ def test_resume_reaches_the_uninterrupted_state(tmp_path):
     # count read back), so the same floating-point state
     assert np.array_equal(a["energy"].values, b["energy"].values)
     assert a.sizes["time"] == 5
+
+
+def test_in_memory_run_holds_what_a_run_writes(tmp_path, monkeypatch):
+    cfg = load(GridRunConfig, CONFIGS / "sod1d.yaml", ("cells=[40]", "n_outputs=2"))
+    on_disk = grid_run(cfg, tmp_path / "run")
+    (tmp_path / "cwd").mkdir()
+    monkeypatch.chdir(tmp_path / "cwd")
+    in_memory = grid_run(cfg)
+    assert not any((tmp_path / "cwd").iterdir())
+    assert on_disk.outputs == [] and len(in_memory.outputs) == 3
+    files = sorted((tmp_path / "run").glob("output_*.nc"))
+    for ds, f in zip(in_memory.outputs, files, strict=True):
+        # copies, not views of the state that moved on after the output
+        disk = open_dataset(f)
+        xr.testing.assert_identical(ds, disk.drop_attrs(deep=False).assign_attrs(ds.attrs))
+        assert {k: disk.attrs[k] for k in ds.attrs} == ds.attrs
+    diag = open_dataset(tmp_path / "run" / "diagnostics.nc").drop_attrs(deep=False)
+    xr.testing.assert_identical(in_memory.diagnostics, diag)
+    assert in_memory.steps == on_disk.steps == diag.sizes["time"] - 1
 
 
 def test_resume_refuses_changed_output_times(tmp_path):

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import xarray as xr
 from click.testing import CliRunner
 
 from hydrotools.cli import main
@@ -26,10 +27,10 @@ def cli(*args):
 
 
 def test_resume_reaches_the_same_state(tmp_path):
-    full = run(cfg(), tmp_path / "full")
+    full = run(cfg(), tmp_path / "full").particles
     half = tmp_path / "half"
     run(cfg("t_end=0.05", "n_snapshots=1"), half)
-    resumed = run(cfg(), half, resume=True)
+    resumed = run(cfg(), half, resume=True).particles
     # deterministic force sums + float64 snapshots: bit-for-bit in practice, 1e-12 asked
     np.testing.assert_allclose(resumed.pos, full.pos, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(resumed.vel, full.vel, rtol=1e-12, atol=1e-14)
@@ -37,6 +38,29 @@ def test_resume_reaches_the_same_state(tmp_path):
     d_full = open_dataset(tmp_path / "full" / "diagnostics.nc")
     d_res = open_dataset(half / "diagnostics.nc")
     assert d_full.sizes["time"] == d_res.sizes["time"]
+
+
+def test_in_memory_run_holds_what_a_run_writes(tmp_path, monkeypatch):
+    on_disk = run(cfg(), tmp_path / "run")
+    (tmp_path / "cwd").mkdir()
+    monkeypatch.chdir(tmp_path / "cwd")
+    in_memory = run(cfg())
+    assert not any((tmp_path / "cwd").iterdir())
+    assert on_disk.snapshots == [] and len(in_memory.snapshots) == 2
+    for snap, k in zip(in_memory.snapshots, (0, 1), strict=True):
+        read = read_snapshot(tmp_path / "run" / f"snapshot_{k:03d}.hdf5")
+        assert snap.keys() == read.keys() and snap["stars"] == read["stars"] == {}
+        for key in ("time", "periodic", "dim", "units", "parameters"):
+            assert snap[key] == read[key]
+        np.testing.assert_array_equal(snap["box"], read["box"])
+        assert snap["gas"].keys() == read["gas"].keys()
+        for name, values in snap["gas"].items():
+            # copies, not views of the particles that moved on after the snapshot
+            np.testing.assert_array_equal(values, read["gas"][name], err_msg=name)
+    assert in_memory.steps == on_disk.steps == in_memory.diagnostics.sizes["time"] - 1
+    disk = open_dataset(tmp_path / "run" / "diagnostics.nc")
+    xr.testing.assert_identical(in_memory.diagnostics, disk.drop_attrs(deep=False).assign_attrs(
+        {k: disk.attrs[k] for k in in_memory.diagnostics.attrs}))  # fmt: skip
 
 
 def test_snapshot_layout_and_diagnostics(tmp_path):

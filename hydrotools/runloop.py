@@ -1,0 +1,261 @@
+"""The run loop shared by the SPH and grid simulations: outputs, diagnostics, resume.
+
+A simulation plugs in its state behind :class:`Simulation` (advance to a time, report a
+diagnostics row after every step, hand out its current output) and describes its files
+with an :class:`OutputFormat` (file names, writer, reader) and its diagnostics with a
+:class:`DiagnosticsLayout` (units and long names). :func:`run_loop` then owns the rest:
+
+* the loop over the output times, each reached exactly by the simulation's own steps;
+* the outputs: written atomically into the run folder (``output_format.name.format(k)``,
+  the writer goes through :func:`hydrotools.io.datasets.atomic_path`), or, without a folder,
+  kept in memory and returned (nothing is written);
+* ``diagnostics.nc``: one row per step (and one for the initial state), an xarray Dataset
+  over ``time`` with ``units`` and ``long_name`` on every variable, rewritten (atomically)
+  after every output, so that it always covers the last output;
+* resume: the last output in the folder must lie at its configured time (output ``k`` at
+  ``times[k]``, else the earlier output times changed and :class:`InputError` says so); the
+  simulation restarts from it and the diagnostics rows up to its time are kept, so a resumed
+  run reaches the state and the diagnostics of an uninterrupted one;
+* progress: ``progress(step, t, dt)`` after every step, ``step`` counting from the start of
+  the run (resumed steps included).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, Generic, Protocol, TypeVar
+
+import numpy as np
+import xarray as xr
+
+from hydrotools.errors import DataFileError, InputError
+from hydrotools.io.datasets import open_dataset, write_dataset
+
+#: one output of a simulation (a snapshot dict, a Dataset, ...)
+OutputT = TypeVar("OutputT")
+SimT = TypeVar("SimT", bound="Simulation")
+
+#: relative slack on the last output's time when the diagnostics rows of a resume are cut
+TIME_SLACK = 1e-14
+
+
+class Simulation(Protocol[OutputT]):
+    """What :func:`run_loop` drives."""
+
+    @property
+    def time(self) -> float:
+        """Current simulation time (internal units)."""
+
+    def start_row(self) -> dict[str, float]:
+        """The diagnostics row of the current state before any step (``dt`` = 0)."""
+
+    def advance(self, t_target: float, on_step: Callable[[dict[str, float]], None]) -> None:
+        """Step to exactly ``t_target``, calling ``on_step(row)`` with the diagnostics row
+        (``time``, ``dt``, ...) after every step."""
+
+    def output(self) -> OutputT:
+        """The current state as one output, independent of the state's later changes."""
+
+
+@dataclasses.dataclass(frozen=True)
+class OutputFormat(Generic[OutputT]):
+    """How a simulation's outputs are named, written and read back.
+
+    Attributes
+    ----------
+    name : str
+        File name of output ``k``, a ``str.format`` pattern (``"snapshot_{:03d}.hdf5"``).
+    glob : str
+        The pattern that finds every output of a run folder (``"snapshot_*.hdf5"``); sorted,
+        its matches are the outputs in order.
+    noun : str
+        What an output is called in messages (``"snapshot"``).
+    count_key : str
+        The config key that sets the number of outputs, named in messages.
+    write : callable
+        ``write(output, path)``: write one output atomically.
+    read : callable
+        ``read(path) -> output``.
+    time : callable
+        ``time(output) -> float``, the simulation time of an output.
+    """
+
+    name: str
+    glob: str
+    noun: str
+    count_key: str
+    write: Callable[[OutputT, Path], Any]
+    read: Callable[[Path], OutputT]
+    time: Callable[[OutputT], float]
+
+
+@dataclasses.dataclass(frozen=True)
+class DiagnosticsLayout:
+    """Units and names of the diagnostics variables.
+
+    Attributes
+    ----------
+    units : mapping of str to str
+        ``units`` attribute of every variable a row holds (besides ``time``).
+    time_units : str
+        Units of the ``time`` coordinate.
+    long_names : mapping of str to str
+        ``long_name`` attributes; a variable left out gets its name with spaces.
+    attrs : mapping
+        Global attributes of the dataset (e.g. the run's unit system).
+    """
+
+    units: Mapping[str, str]
+    time_units: str
+    long_names: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def dataset(self, rows: list[dict[str, float]]) -> xr.Dataset:
+        """The rows (each with ``time``; the variables in the order of the first row) as a
+        Dataset over ``time``."""
+        names = [n for n in rows[0] if n != "time"]
+        data = {
+            n: (
+                "time",
+                np.array([r[n] for r in rows]),
+                {"long_name": self.long_names.get(n, n.replace("_", " ")), "units": self.units[n]},
+            )
+            for n in names
+        }
+        t = np.array([r["time"] for r in rows])
+        time = ("time", t, {"long_name": "simulation time", "units": self.time_units})
+        return xr.Dataset(data, coords={"time": time}, attrs=dict(self.attrs))
+
+
+@dataclasses.dataclass
+class RunResult(Generic[SimT, OutputT]):
+    """What :func:`run_loop` returns.
+
+    Attributes
+    ----------
+    simulation : Simulation
+        The state at the last output time.
+    diagnostics : xarray.Dataset
+        Every row of the run (resumed rows included) over ``time``.
+    outputs : list
+        The outputs, in order, when the run kept them in memory; empty when it wrote them.
+    steps : int
+        Steps since the start of the run (the diagnostics rows after the initial one).
+    """
+
+    simulation: SimT
+    diagnostics: xr.Dataset
+    outputs: list[OutputT]
+    steps: int
+
+
+def run_loop(
+    start: Callable[[OutputT | None, dict[str, float] | None], SimT],
+    times: np.ndarray,
+    output_format: OutputFormat[OutputT],
+    layout: DiagnosticsLayout,
+    out_dir: str | Path | None = None,
+    *,
+    resume: bool = False,
+    parameters: Mapping[str, Any],
+    command: str = "",
+    progress: Callable[[int, float, float], None] | None = None,
+) -> RunResult[SimT, OutputT]:
+    """Run a simulation through its output times.
+
+    Parameters
+    ----------
+    start : callable
+        ``start(output, last_row)``: the simulation at the start, from the initial conditions
+        when ``output`` is None, else from ``output`` (the last one in the folder) with
+        ``last_row`` the last diagnostics row up to its time (None when there is none).
+    times : numpy.ndarray
+        Output times, increasing (internal units).
+    output_format : OutputFormat
+    layout : DiagnosticsLayout
+    out_dir : str or Path, optional
+        Run folder for the outputs and ``diagnostics.nc``; None keeps the outputs in memory
+        and writes nothing.
+    resume : bool
+        Continue from the last output in ``out_dir``.
+    parameters : mapping
+        The run's parameter set, stored in ``diagnostics.nc``.
+    command : str
+        Command line stored in ``diagnostics.nc``.
+    progress : callable, optional
+        ``progress(step, t, dt)`` after every step.
+
+    Raises
+    ------
+    InputError
+        If a resume has no folder, or its last output does not lie at its configured time.
+    DataFileError
+        If a resume finds no output.
+    """
+    out = Path(out_dir) if out_dir is not None else None
+    fmt = output_format
+    rows: list[dict[str, float]] = []
+    if resume:
+        if out is None:
+            raise InputError("resume needs an output folder")
+        last, rows, next_out = _last_output(out, fmt, times)
+        sim = start(last, rows[-1] if rows else None)
+    else:
+        sim = start(None, None)
+        next_out = 0
+    if not rows:
+        rows.append(sim.start_row())
+
+    def on_step(row: dict[str, float]) -> None:
+        rows.append(row)
+        if progress is not None:
+            progress(len(rows) - 1, row["time"], row["dt"])
+
+    outputs: list[OutputT] = []
+    for k in range(next_out, len(times)):
+        sim.advance(float(times[k]), on_step)
+        output = sim.output()
+        if out is None:
+            outputs.append(output)
+            continue
+        fmt.write(output, out / fmt.name.format(k))
+        write_dataset(
+            layout.dataset(rows),
+            out / "diagnostics.nc",
+            parameters=parameters,
+            command=command,
+            force=True,
+        )
+    return RunResult(sim, layout.dataset(rows), outputs, len(rows) - 1)
+
+
+def _last_output(
+    out: Path, fmt: OutputFormat[OutputT], times: np.ndarray
+) -> tuple[OutputT, list[dict[str, float]], int]:
+    """The last output of a run folder, the diagnostics rows up to its time and the index
+    of the next output."""
+    files = sorted(out.glob(fmt.glob))
+    if not files:
+        raise DataFileError(f"--resume: no {fmt.noun} in {out}")
+    last = fmt.read(files[-1])
+    t = fmt.time(last)
+    k = len(files) - 1
+    if k >= len(times) or not np.isclose(times[k], t, rtol=1e-12, atol=0.0):
+        at = f"{times[k]:g}" if k < len(times) else f"nowhere (too few {fmt.noun}s)"
+        raise InputError(
+            f"--resume: {files[-1].name} is at t = {t:g}, but the config puts {fmt.noun} {k} "
+            f"at t = {at}; keep t_end / {fmt.count_key} so that the earlier {fmt.noun} times "
+            "stay the same"
+        )
+    rows: list[dict[str, float]] = []
+    diag = out / "diagnostics.nc"
+    if diag.exists():
+        old = open_dataset(diag)
+        old = old.sel(time=old["time"] <= t * (1 + TIME_SLACK))
+        rows = [
+            {"time": float(tt), **{n: float(old[n].values[i]) for n in old.data_vars}}
+            for i, tt in enumerate(old["time"].values)
+        ]
+    return last, rows, k + 1
