@@ -10,6 +10,7 @@ from click.testing import CliRunner
 
 from hydrotools import __version__
 from hydrotools.cli import main
+from hydrotools.cli.common import run_progress
 from hydrotools.io import open_dataset
 
 SMALL = ["--set", "table.grid.nH_step_dex=2", "--set", "table.grid.T_step_dex=0.1"]
@@ -264,6 +265,8 @@ def test_sph_box_run_and_plot_box(tmp_path):
     small = ["--set", "resolution=6", "--set", "t_end=0.02", "--set", "n_snapshots=1"]
     r = run("sph", "run", "configs/sph/sf_box.yaml", "-o", out, *small)
     assert r.exit_code == 0, r.output
+    assert "sph box 3-D" in r.output  # the progress bar's label (no bar without a terminal)
+    assert f"wrote 1 snapshots and diagnostics.nc to {out} (t = 0.02, " in r.output
     png = tmp_path / "sf.png"
     r = run("sph", "plot-box", out / "diagnostics.nc", "-o", png, "--json")
     assert r.exit_code == 0, r.output
@@ -272,3 +275,29 @@ def test_sph_box_run_and_plot_box(tmp_path):
     assert png.stat().st_size > 10_000
     r = run("sph", "plot-box", out / "snapshot_000.hdf5")
     assert r.exit_code == 2 and "not the diagnostics" in r.output
+
+
+def test_run_progress_follows_simulation_time(monkeypatch):
+    """The bar of `sph run` and `grid run`: 1000 parts of t_end, moved only forward, with the
+    step, t and dt of the latest update."""
+    shown = []
+
+    class Bar:
+        def __init__(self, **kw):
+            self.kw = kw
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def update(self, n):
+            shown.append((n, self.kw["item_show_func"](None)))
+
+    monkeypatch.setattr(click, "progressbar", Bar)
+    with run_progress("sph sod 1-D", 2.0) as progress:
+        progress(1, 0.5, 0.1)
+        progress(2, 0.5005, 0.1)  # still part 250: no update
+        progress(3, 2.0, 0.25)
+    assert shown == [(250, "step 1 t=0.5/2 dt=1.00e-01"), (750, "step 3 t=2/2 dt=2.50e-01")]

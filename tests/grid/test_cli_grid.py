@@ -28,6 +28,8 @@ def test_run_writes_outputs_with_units(tmp_path):
     r = run("grid", "run", CONFIGS / "sod1d.yaml", "-o", out, "--set", "cells=[100]")
     assert r.exit_code == 0, r.output
     assert "density floor: 0" in r.output
+    assert "grid riemann 100" in r.output  # the progress bar's label (no bar without a terminal)
+    assert f"wrote 5 outputs and diagnostics.nc to {out} (t = 0.2, " in r.output
     ds = read_outputs(out)
     assert ds["density"].dims == ("time", "x")
     assert ds.sizes["time"] == 5 and ds.sizes["x"] == 100

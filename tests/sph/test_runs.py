@@ -147,9 +147,11 @@ def test_cli_run_refuses_to_clobber_and_resumes(tmp_path):
         "problem: sod\ndim: 1\nresolution: 60\nt_end: 0.04\nn_snapshots: 2\nscheme:\n  n_ngb: 5\n"
     )
     out = tmp_path / "out"
-    assert cli("sph", "run", conf, "-o", out).exit_code == 0
+    r = cli("sph", "run", conf, "-o", out)
+    assert r.exit_code == 0 and "sph sod 1-D" in r.output
     r = cli("sph", "run", conf, "-o", out)
     assert r.exit_code == 2 and "--resume" in r.output
+    assert "pass --resume to continue or --force to start over" in r.output
     assert (
         cli(
             "sph",
@@ -170,6 +172,17 @@ def test_cli_run_refuses_to_clobber_and_resumes(tmp_path):
         "snapshot_001.hdf5",
         "snapshot_002.hdf5",
     ]
+    # a resume whose config moved the earlier snapshot times is refused
+    r = cli(
+        "sph", "run", conf, "-o", out, "--resume", "--set", "t_end=0.1", "--set", "n_snapshots=3"
+    )
+    assert r.exit_code == 2
+    assert "snapshot_002.hdf5 is at t = 0.06, but the config puts snapshot 2 at t = 0.1" in r.output
+    # --force starts over: the earlier run's snapshots are gone
+    assert cli("sph", "run", conf, "-o", out, "--force", "--set", "n_snapshots=1").exit_code == 0
+    assert [p.name for p in out.glob("snapshot_*")] == ["snapshot_000.hdf5"]
+    r = cli("sph", "run", conf, "-o", tmp_path / "empty", "--resume")
+    assert r.exit_code == 2 and "--resume: no snapshot in" in r.output
 
 
 @pytest.mark.parametrize(
