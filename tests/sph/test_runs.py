@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import xarray as xr
 from click.testing import CliRunner
 
 from hydrotools.cli import main
@@ -25,10 +26,10 @@ def cli(*args):
 
 
 def test_resume_reaches_the_same_state(tmp_path):
-    full = run(cfg(), tmp_path / "full")
+    full = run(cfg(), tmp_path / "full").particles
     half = tmp_path / "half"
     run(cfg("t_end=0.05", "n_snapshots=1"), half)
-    resumed = run(cfg(), half, resume=True)
+    resumed = run(cfg(), half, resume=True).particles
     # deterministic force sums + float64 snapshots: bit-for-bit in practice, 1e-12 asked
     np.testing.assert_allclose(resumed.pos, full.pos, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(resumed.vel, full.vel, rtol=1e-12, atol=1e-14)
@@ -36,6 +37,29 @@ def test_resume_reaches_the_same_state(tmp_path):
     d_full = open_dataset(tmp_path / "full" / "diagnostics.nc")
     d_res = open_dataset(half / "diagnostics.nc")
     assert d_full.sizes["time"] == d_res.sizes["time"]
+
+
+def test_in_memory_run_holds_what_a_run_writes(tmp_path, monkeypatch):
+    on_disk = run(cfg(), tmp_path / "run")
+    (tmp_path / "cwd").mkdir()
+    monkeypatch.chdir(tmp_path / "cwd")
+    in_memory = run(cfg())
+    assert not any((tmp_path / "cwd").iterdir())
+    assert on_disk.snapshots == [] and len(in_memory.snapshots) == 2
+    for snap, k in zip(in_memory.snapshots, (0, 1), strict=True):
+        read = read_snapshot(tmp_path / "run" / f"snapshot_{k:03d}.hdf5")
+        assert snap.keys() == read.keys() and snap["stars"] == read["stars"] == {}
+        for key in ("time", "periodic", "dim", "units", "parameters"):
+            assert snap[key] == read[key]
+        np.testing.assert_array_equal(snap["box"], read["box"])
+        assert snap["gas"].keys() == read["gas"].keys()
+        for name, values in snap["gas"].items():
+            # copies, not views of the particles that moved on after the snapshot
+            np.testing.assert_array_equal(values, read["gas"][name], err_msg=name)
+    assert in_memory.steps == on_disk.steps == in_memory.diagnostics.sizes["time"] - 1
+    disk = open_dataset(tmp_path / "run" / "diagnostics.nc")
+    xr.testing.assert_identical(in_memory.diagnostics, disk.drop_attrs(deep=False).assign_attrs(
+        {k: disk.attrs[k] for k in in_memory.diagnostics.attrs}))  # fmt: skip
 
 
 def test_snapshot_layout_and_diagnostics(tmp_path):
@@ -122,9 +146,11 @@ def test_cli_run_refuses_to_clobber_and_resumes(tmp_path):
         "problem: sod\ndim: 1\nresolution: 60\nt_end: 0.04\nn_snapshots: 2\nscheme:\n  n_ngb: 5\n"
     )
     out = tmp_path / "out"
-    assert cli("sph", "run", conf, "-o", out).exit_code == 0
+    r = cli("sph", "run", conf, "-o", out)
+    assert r.exit_code == 0 and "sph sod 1-D" in r.output
     r = cli("sph", "run", conf, "-o", out)
     assert r.exit_code == 2 and "--resume" in r.output
+    assert "pass --resume to continue or --force to start over" in r.output
     assert (
         cli(
             "sph",
@@ -145,6 +171,17 @@ def test_cli_run_refuses_to_clobber_and_resumes(tmp_path):
         "snapshot_001.hdf5",
         "snapshot_002.hdf5",
     ]
+    # a resume whose config moved the earlier snapshot times is refused
+    r = cli(
+        "sph", "run", conf, "-o", out, "--resume", "--set", "t_end=0.1", "--set", "n_snapshots=3"
+    )
+    assert r.exit_code == 2
+    assert "snapshot_002.hdf5 is at t = 0.06, but the config puts snapshot 2 at t = 0.1" in r.output
+    # --force starts over: the earlier run's snapshots are gone
+    assert cli("sph", "run", conf, "-o", out, "--force", "--set", "n_snapshots=1").exit_code == 0
+    assert [p.name for p in out.glob("snapshot_*")] == ["snapshot_000.hdf5"]
+    r = cli("sph", "run", conf, "-o", tmp_path / "empty", "--resume")
+    assert r.exit_code == 2 and "--resume: no snapshot in" in r.output
 
 
 @pytest.mark.parametrize(
