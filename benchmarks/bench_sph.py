@@ -17,7 +17,6 @@ Run with ``make bench`` or ``.venv/bin/python benchmarks/bench_sph.py [--n N] [-
 
 import argparse
 import contextlib
-import functools
 import os
 import platform
 import resource
@@ -35,18 +34,20 @@ import numpy as np
 from hydrotools.cooling import uvb_from_name
 from hydrotools.cooling.tables import build_table, log_grid
 from hydrotools.io.datasets import write_dataset
-from hydrotools.sph import forces, integrate
-from hydrotools.sph.density import cell_size_for, compute_density
+from hydrotools.sph import forces, step
+from hydrotools.sph.config import SchemeConfig
+from hydrotools.sph.density import cell_size_for, compute_density, density_grid
 from hydrotools.sph.ics import cubic_lattice
-from hydrotools.sph.integrate import Particles, SPHParams, compute_forces, courant_step, kdk_step
 from hydrotools.sph.neighbours import ROWS, CellGrid, gather, neighbour_ranges
+from hydrotools.sph.particles import Particles, SPHParams
+from hydrotools.sph.step import compute_forces, courant_step, kdk_step
 
-PRM = SPHParams(dim=3, box=(1.0, 1.0, 1.0), n_ngb=48.0)
+PRM = SPHParams(dim=3, box=(1.0, 1.0, 1.0), scheme=SchemeConfig(n_ngb=48.0))
 REFERENCE = "SWIFT (GADGET-2 scheme, C + SIMD): 3.4 µs per particle-update per core"
 TARGETS = "targets: <= 3.5 µs/particle-update per core, <= 600 bytes/particle"
 PARTS = (  # (module, attribute, label) of the calls timed inside kdk_step
-    (integrate, "CellGrid", "(a) CellGrid (cell sort after the drift)"),
-    (integrate, "compute_density", "(b) compute_density (h iteration)"),
+    (step, "CellGrid", "(a) CellGrid (cell sort after the drift)"),
+    (step, "compute_density", "(b) compute_density (h iteration)"),
     (forces, "force_loop", "(c) force_loop"),
 )
 RSS_UNIT = 1 if sys.platform == "darwin" else 1024  # ru_maxrss is in bytes on macOS, else KiB
@@ -61,7 +62,7 @@ def make_box(n: int, seed: int = 1) -> Particles:
     pos[pos >= 1.0] = 0.0
     vel = rng.uniform(-0.01, 0.01, (N, 3))
     mass = np.full(N, 1.0 / N)
-    H = np.full(N, (PRM.n_ngb * mass[0] / (4.0 / 3.0 * np.pi)) ** (1.0 / 3.0))
+    H = np.full(N, (PRM.scheme.n_ngb * mass[0] / (4.0 / 3.0 * np.pi)) ** (1.0 / 3.0))
     p = Particles(pos, vel, mass, np.ones(N), H, np.arange(1, N + 1))
     compute_forces(p, PRM)
     return p
@@ -126,9 +127,12 @@ def bench_parts(p: Particles, repeat: int) -> None:
     best["rest (full - (a) - (b) - (c))"] = best["full kdk_step"] - sum(
         x for k, x in best.items() if k.startswith(("(a)", "(b)", "(c)"))
     )
-    args = (PRM.n_ngb, PRM.kernel, 3, PRM.lo, PRM.length, PRM.periodic)
-    call = functools.partial(compute_density, p.pos, p.vel, p.mass, p.H, *args)
-    best["(b') compute_density from converged H"] = best_time(call, repeat)
+
+    def density() -> None:  # the cell grid built in the call, as compute_forces does
+        grid = density_grid(p.pos, p.H, 3, PRM.lo, PRM.length, PRM.periodic)
+        compute_density(p.pos, p.vel, p.mass, p.H, PRM.scheme.n_ngb, PRM.scheme.kernel_code, grid)
+
+    best["(b') compute_density from converged H"] = best_time(density, repeat)
     grid = CellGrid(p.pos, 3, PRM.lo, PRM.length, PRM.periodic, cell_size_for(p.H))
     cell_pos = p.pos[grid.order]
     found = np.zeros(p.n, dtype=np.int64)

@@ -179,12 +179,13 @@ def ic() -> None:
 @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
 def glass_cmd(dim, n_side, steps, n_ngb, seed, output, force):
     """Relax random positions into a glass in the unit periodic box (reusable as ic_file)."""
+    from hydrotools.sph.config import SchemeConfig
     from hydrotools.sph.ics import make_glass
-    from hydrotools.sph.integrate import SPHParams
+    from hydrotools.sph.particles import SPHParams
     from hydrotools.sph.simulation import write_glass
 
     check_output(output, force)
-    prm = SPHParams(dim=dim, n_ngb=n_ngb or (48.0 if dim == 3 else 20.0))
+    prm = SPHParams(dim=dim, scheme=SchemeConfig(n_ngb=n_ngb or (48.0 if dim == 3 else 20.0)))
     with click.progressbar(length=steps, label=f"glass {n_side}^{dim}") as bar:
         p = make_glass(n_side, prm, steps=steps, seed=seed, progress=lambda k: bar.update(1))
     write_glass(p, prm, output, {"dim": dim, "n": n_side, "steps": steps, "seed": seed})

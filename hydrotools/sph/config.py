@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 from hydrotools.config import (
     ConfigError,
@@ -14,12 +15,18 @@ from hydrotools.config import (
     section,
 )
 from hydrotools.sfr.config import Katz96Config, SH03Config
+from hydrotools.sph.kernels import KERNELS
+from hydrotools.sph.schemes.gadget2.hydro import FORMULATIONS, VISCOSITIES
 from hydrotools.units import GADGET_LENGTH_CM, GADGET_MASS_G, GADGET_VELOCITY_CM_S, UnitSystem
 
 
 @dataclasses.dataclass(frozen=True)
 class SchemeConfig:
-    """The SPH scheme (GADGET-2 defaults)."""
+    """The parameters of GADGET-2's SPH scheme (:mod:`hydrotools.sph.schemes.gadget2`, its
+    defaults), with the integer codes its numba loops take."""
+
+    #: the scheme these parameters are for (:data:`hydrotools.sph.schemes.SCHEMES`)
+    name: ClassVar[str] = "gadget2"
 
     kernel: str = param("cubic", doc="cubic | wendland_c2", check=one_of("cubic", "wendland_c2"))
     n_ngb: float = param(48.0, doc="N_ngb of the constraint V_d H^d rho = N_ngb m", check=positive)
@@ -36,6 +43,21 @@ class SchemeConfig:
         doc="global (one Courant step for all) | individual (power-of-two bins, limiter)",
         check=one_of("global", "individual"),
     )
+
+    @property
+    def kernel_code(self) -> int:
+        """:data:`hydrotools.sph.kernels.CUBIC` or ``WENDLAND_C2``."""
+        return KERNELS[self.kernel]
+
+    @property
+    def viscosity_code(self) -> int:
+        """``SIGNAL`` or ``MONAGHAN`` of :mod:`hydrotools.sph.schemes.gadget2`."""
+        return VISCOSITIES[self.viscosity]
+
+    @property
+    def formulation_code(self) -> int:
+        """``ENTROPY`` or ``ENERGY`` of :mod:`hydrotools.sph.schemes.gadget2`."""
+        return FORMULATIONS[self.formulation]
 
 
 @dataclasses.dataclass(frozen=True)

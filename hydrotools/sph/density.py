@@ -15,6 +15,8 @@ Balsara switch, (div v)_i = -(1/rho_i) sum_j m_j v_ij . grad_i W_ij(H_i) and
 (curl v)_i = -(1/rho_i) sum_j m_j v_ij x grad_i W_ij(H_i), and the neighbour count.
 """
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
@@ -55,42 +57,58 @@ def _mass_sums(h, m, cm, cr, kernel, dim):
     return norm * s_w, -norm * inv * s_h
 
 
-@numba.njit(parallel=True, **_JIT)
-def density_loop(
-    pos,
-    cell_pos,
-    vel,
-    mass,
-    m_src,
-    H,
-    n_ngb,
-    kernel,
-    dim,
-    lo,
-    cell_len,
-    ncell,
-    length,
-    periodic,
-    order,
-    start,
-    H_max,
-    targets,
-    rho,
-    f_grad,
-    div_v,
-    curl_v,
-    n_found,
-    status,
-):
-    """Solve the smoothing-length constraint V_d H_i^d rho_i = N_ngb m_i for the particles
-    ``targets`` (indices; in parallel), the sums taken over all neighbours of mass ``m_src``.
+class DensityPart(NamedTuple):
+    """The particle fields of the density loop: ``pos``, ``vel`` (N, 3); ``mass`` (the
+    constraint's m_i), ``m_src`` (the masses in the sums, zero for decoupled winds) and ``H``
+    (the starting guess, overwritten by the result), (N,)."""
 
-    ``H`` is both the starting guess and the result. The neighbours within SEARCH_MARGIN x H
-    are gathered once into a per-task buffer and every Newton iteration sums over it, so the
-    cell search runs once per particle unless H grows past the gathered radius. A particle
-    whose H would exceed ``H_max`` (half a periodic box) stops with status TOO_LARGE;
+    pos: np.ndarray
+    vel: np.ndarray
+    mass: np.ndarray
+    m_src: np.ndarray
+    H: np.ndarray
+
+
+class DensityConstants(NamedTuple):
+    """``kernel`` and ``dim`` codes, ``n_ngb`` of the constraint and the largest H allowed
+    (``H_max``: half a periodic box)."""
+
+    kernel: int
+    dim: int
+    n_ngb: float
+    H_max: float
+
+
+class DensityOut(NamedTuple):
+    """What the density loop writes per particle (N,): ``rho``, ``f_grad``, ``div_v``,
+    ``curl_v`` (float), ``n_found`` (neighbours within H) and ``status`` (int)."""
+
+    rho: np.ndarray
+    f_grad: np.ndarray
+    div_v: np.ndarray
+    curl_v: np.ndarray
+    n_found: np.ndarray
+    status: np.ndarray
+
+
+@numba.njit(parallel=True, **_JIT)
+def density_loop(cells, part, const, targets, out):
+    """Solve the smoothing-length constraint V_d H_i^d rho_i = N_ngb m_i for the particles
+    ``targets`` (indices; in parallel), the sums taken over all neighbours of mass
+    ``part.m_src`` in the grid ``cells`` (:class:`~hydrotools.sph.neighbours.Cells`);
+    ``part``: :class:`DensityPart`, ``const``: :class:`DensityConstants`, ``out``:
+    :class:`DensityOut`.
+
+    ``part.H`` is both the starting guess and the result. The neighbours within SEARCH_MARGIN
+    x H are gathered once into a per-task buffer and every Newton iteration sums over it, so
+    the cell search runs once per particle unless H grows past the gathered radius. A particle
+    whose H would exceed ``const.H_max`` (half a periodic box) stops with status TOO_LARGE;
     NOT_CONVERGED after ``MAX_ITER`` iterations.
     """
+    pos, vel, mass, m_src, H = part
+    kernel, dim, n_ngb, H_max = const
+    rho, f_grad, div_v, curl_v, n_found, status = out
+    cell_pos, order, start, lo, cell_len, ncell, length, periodic = cells
     V = VOLUME[dim - 1]
     n = targets.size
     for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
@@ -197,6 +215,20 @@ def cell_size_for(H: np.ndarray) -> float:
     return 0.5 * large_H(H)
 
 
+def density_grid(
+    pos: np.ndarray,
+    H: np.ndarray,
+    dim: int,
+    lo: np.ndarray,
+    length: np.ndarray,
+    periodic: bool,
+) -> CellGrid:
+    """The cells a density solve of the support radii ``H`` (N,) searches: of side
+    :func:`cell_size_for`, at most half a periodic box."""
+    half = 0.5 * float(np.min(length[:dim])) * (1 - 1e-12) if periodic else np.inf
+    return CellGrid(pos, dim, lo, length, periodic, min(cell_size_for(H), half))
+
+
 def compute_density(
     pos: np.ndarray,
     vel: np.ndarray,
@@ -204,13 +236,9 @@ def compute_density(
     H: np.ndarray,
     n_ngb: float,
     kernel: int,
-    dim: int,
-    lo: np.ndarray,
-    length: np.ndarray,
-    periodic: bool,
+    grid: CellGrid,
     source_mass: np.ndarray | None = None,
     targets: np.ndarray | None = None,
-    grid: CellGrid | None = None,
 ) -> dict[str, np.ndarray]:
     """Densities, smoothing lengths and grad-h factors of all particles.
 
@@ -222,10 +250,10 @@ def compute_density(
         Starting support radii (e.g. the previous step's); not modified.
     n_ngb : float
         N_ngb of the constraint V_d H^d rho = N_ngb m.
-    kernel, dim : int
-    lo, length : numpy.ndarray, shape (3,)
-        Box origin and size.
-    periodic : bool
+    kernel : int
+    grid : CellGrid
+        The cells of ``pos`` to search (e.g. :func:`density_grid`); its box and dimension are
+        the solve's.
     source_mass : numpy.ndarray, shape (N,), optional
         The masses in the sums (default ``mass``): zero for particles that must not count as
         neighbours (decoupled winds), which still get a density of the gas around them from
@@ -233,8 +261,6 @@ def compute_density(
     targets : numpy.ndarray of int, optional
         Only these particles are solved for (default: all); the others keep the ``H`` given
         and get zeros (individual time steps: the active particles).
-    grid : CellGrid, optional
-        The cells of ``pos`` to search (built with :func:`cell_size_for` when not given).
 
     Returns
     -------
@@ -247,39 +273,20 @@ def compute_density(
         If some H does not converge, or needs more than half a periodic box.
     """
     n = pos.shape[0]
+    dim, length = grid.dim, grid.length
     H = np.array(H, dtype=np.float64)
-    rho, f, div, curl = (np.zeros(n) for _ in range(4))
-    n_found = np.zeros(n, dtype=np.int64)
-    status = np.zeros(n, dtype=np.int64)
-    half_box = 0.5 * float(np.min(length[:dim])) * (1 - 1e-12) if periodic else np.inf
-    if grid is None:
-        grid = CellGrid(pos, dim, lo, length, periodic, min(cell_size_for(H), half_box))
-    density_loop(
-        pos,
-        grid.cell_positions(pos),
-        vel,
-        mass,
-        mass if source_mass is None else source_mass,
-        H,
-        n_ngb,
-        kernel,
-        dim,
-        grid.lo,
-        grid.cell_len,
-        grid.ncell,
-        grid.length,
-        grid.periodic,
-        grid.order,
-        grid.cell_start,
-        half_box,
-        np.arange(n) if targets is None else np.asarray(targets, dtype=np.int64),
-        rho,
-        f,
-        div,
-        curl,
-        n_found,
-        status,
+    out = DensityOut(
+        *(np.zeros(n) for _ in range(4)), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     )
+    half_box = 0.5 * float(np.min(length[:dim])) * (1 - 1e-12) if grid.periodic else np.inf
+    density_loop(
+        grid.cells(pos),
+        DensityPart(pos, vel, mass, mass if source_mass is None else source_mass, H),
+        DensityConstants(kernel, dim, n_ngb, half_box),
+        np.arange(n) if targets is None else np.asarray(targets, dtype=np.int64),
+        out,
+    )
+    status = out.status
     if np.any(status == TOO_LARGE):
         k = int(np.argmax(status == TOO_LARGE))
         raise ConvergenceError(
@@ -289,4 +296,11 @@ def compute_density(
     if np.any(status == NOT_CONVERGED):
         k = int(np.argmax(status == NOT_CONVERGED))
         raise ConvergenceError(f"smoothing length of particle {k} did not converge (H = {H[k]!r})")
-    return {"H": H, "rho": rho, "f_grad": f, "div_v": div, "curl_v": curl, "n_ngb": n_found}
+    return {
+        "H": H,
+        "rho": out.rho,
+        "f_grad": out.f_grad,
+        "div_v": out.div_v,
+        "curl_v": out.curl_v,
+        "n_ngb": out.n_found,
+    }

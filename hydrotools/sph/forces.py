@@ -1,4 +1,6 @@
-"""SPH accelerations and entropy (or energy) rates: the seed's equations, pair by pair.
+"""The force loop: SPH accelerations and entropy (or energy) rates, the seed's equations
+summed pair by pair (the pair interaction is the scheme's,
+:func:`hydrotools.sph.schemes.gadget2.iact.pair`; this module finds the pairs).
 
 Momentum (the seed's "Entropy formulation and Lagrangian constraints", Springel & Hernquist
 2002 eq. 11) with artificial viscosity:
@@ -32,127 +34,39 @@ The per-particle maximum signal velocity feeds the Courant time step.
 import numba
 import numpy as np
 
-from hydrotools.sph.kernels import sigma, w_dw
 from hydrotools.sph.neighbours import ROWS, gather, neighbour_ranges
+from hydrotools.sph.schemes.gadget2.hydro import end_force, prepare_force
+from hydrotools.sph.schemes.gadget2.iact import pair
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
-
-SIGNAL = 0
-MONAGHAN = 1
-VISCOSITIES = {"signal": SIGNAL, "monaghan": MONAGHAN}
-ENTROPY = 0
-ENERGY = 1
-FORMULATIONS = {"entropy": ENTROPY, "energy": ENERGY}
 
 
 #: particles per parallel task; each task owns one candidate buffer
 CHUNK = 64
 
 
-@numba.njit(inline="always", **_JIT)
-def _pair(
-    i,
-    j,
-    dx,
-    dy,
-    dz,
-    r,
-    vel,
-    mass,
-    H,
-    inv_H,
-    dnorm,
-    rho,
-    p_term,
-    c,
-    balsara,
-    kernel,
-    dim,
-    visc,
-    alpha,
-    beta_visc,
-    eps_visc,
-):
-    """Contributions of neighbour j to particle i: (fac, visc_heat, pdv, v_sig) where the
-    acceleration is -fac (x_i - x_j). ``dnorm`` = sigma_d / H^(d+1) and ``p_term`` =
-    f P / rho^2 per particle."""
-    _, dwi = w_dw(kernel, dim, r * inv_H[i])
-    _, dwj = w_dw(kernel, dim, r * inv_H[j])
-    dWi = dnorm[i] * dwi
-    dWj = dnorm[j] * dwj
-    vx = vel[i, 0] - vel[j, 0]
-    vy = vel[i, 1] - vel[j, 1]
-    vz = vel[i, 2] - vel[j, 2]
-    w = (vx * dx + vy * dy + vz * dz) / r
-    w_neg = min(w, 0.0)  # the viscosity acts on approaching pairs only: zero otherwise
-    vsig = c[i] + c[j] - 3.0 * w_neg
-    if visc == SIGNAL:
-        pi_visc = -0.5 * alpha * vsig * w_neg
-    else:
-        h_bar = 0.25 * (H[i] + H[j])  # the seed's h is H/2
-        mu = h_bar * w_neg * r / (r * r + eps_visc * h_bar * h_bar)
-        pi_visc = -alpha * 0.5 * (c[i] + c[j]) * mu + beta_visc * mu * mu
-    pi_visc *= (balsara[i] + balsara[j]) / (rho[i] + rho[j])  # mean f^B over rhobar
-    dW_bar = 0.5 * (dWi + dWj)
-    fac = mass[j] * (p_term[i] * dWi + p_term[j] * dWj + pi_visc * dW_bar) / r
-    return fac, mass[j] * pi_visc * w * dW_bar, mass[j] * w * dWi, vsig
-
-
 @numba.njit(parallel=True, **_JIT)
-def force_loop(
-    pos,
-    cell_pos,
-    vel,
-    mass,
-    H,
-    rho,
-    P,
-    c,
-    f_grad,
-    balsara,
-    kernel,
-    dim,
-    lo,
-    cell_len,
-    ncell,
-    length,
-    periodic,
-    order,
-    start,
-    R_search,
-    big_cell_len,
-    big_ncell,
-    big_pos,
-    big_order,
-    big_start,
-    H_big,
-    visc,
-    alpha,
-    beta_visc,
-    eps_visc,
-    gamma,
-    formulation,
-    targets,
-    acc,
-    dthermal,
-    v_sig,
-):
-    """Accelerations ``acc`` (N, 3), thermal rates ``dthermal`` (dA/dt or du/dt) and maximum
-    signal velocities ``v_sig`` of the particles ``targets`` (indices; in parallel over them),
-    summed over all their neighbours.
+def force_loop(cells, big, R_search, H_big, part, const, targets, out):
+    """Accelerations, thermal rates (dA/dt or du/dt) and maximum signal velocities into
+    ``out`` (:class:`~hydrotools.sph.schemes.gadget2.Rates`) of the particles ``targets``
+    (indices; in parallel over them), summed over all their neighbours with the scheme's
+    pair interaction (``part``: :class:`~hydrotools.sph.schemes.gadget2.Part`, ``const``: its
+    :class:`~hydrotools.sph.schemes.gadget2.Constants`).
 
-    Pairs interact when r_ij < max(H_i, H_j). Particle i searches the cells within
-    ``R_search[i]`` (:func:`hydrotools.sph.integrate.search_radii`: at least H_i and every
-    H_j <= H_cut that can reach it; ``cell_pos``: positions in the cells' order); the few
-    particles with H > H_cut sit in a second, coarser grid (cells of side H_big = their
-    largest H; ``big_order`` holds global indices, ``big_pos`` their positions in that order)
-    that each particle searches for pairs beyond R_i, so each pair is found exactly once in
-    O(N). ``balsara`` holds f^B_i (ones to switch it off).
+    Pairs interact when r_ij < max(H_i, H_j). Particle i searches the cells ``cells``
+    (:class:`~hydrotools.sph.neighbours.Cells`) within ``R_search[i]``
+    (:func:`hydrotools.sph.step.search_radii`: at least H_i and every H_j <= H_cut that can
+    reach it); the few particles with H > H_cut sit in a second, coarser grid ``big`` (cells
+    of side ``H_big`` = their largest H; its ``order`` holds global indices) that each particle
+    searches for pairs beyond R_i, so each pair is found exactly once in O(N). ``balsara``
+    holds f^B_i (ones to switch it off).
     """
+    cell_pos, order, start, lo, cell_len, ncell, length, periodic = cells
+    big_pos, big_order, big_start, _, big_cell_len, big_ncell, _, _ = big
+    acc, dthermal, v_sig = out
+    pos, mass, H, c = part.pos, part.mass, part.H, part.c
     n = targets.size
-    inv_H = 1.0 / H
-    dnorm = sigma(kernel, dim) * inv_H ** (dim + 1)
-    p_term = f_grad * P / (rho * rho)
+    pre = prepare_force(part, const)
     cell_H2 = (H * H)[order]  # H_j^2 in the order of the cells
     big_H2 = (H * H)[big_order]
     for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
@@ -230,28 +144,8 @@ def force_loop(
             vmax = c[i]
             for k in range(m_pair):
                 j = cj[k]
-                fac, vh, pd, vs = _pair(
-                    i,
-                    j,
-                    sep[k, 0],
-                    sep[k, 1],
-                    sep[k, 2],
-                    np.sqrt(cr[k]),
-                    vel,
-                    mass,
-                    H,
-                    inv_H,
-                    dnorm,
-                    rho,
-                    p_term,
-                    c,
-                    balsara,
-                    kernel,
-                    dim,
-                    visc,
-                    alpha,
-                    beta_visc,
-                    eps_visc,
+                fac, vh, pd, vs = pair(
+                    i, j, sep[k, 0], sep[k, 1], sep[k, 2], np.sqrt(cr[k]), part, pre, const
                 )
                 ax -= fac * sep[k, 0]
                 ay -= fac * sep[k, 1]
@@ -262,8 +156,5 @@ def force_loop(
             acc[i, 0] = ax
             acc[i, 1] = ay
             acc[i, 2] = az
-            if formulation == ENTROPY:
-                dthermal[i] = 0.5 * (gamma - 1.0) / rho[i] ** (gamma - 1.0) * visc_heat
-            else:
-                dthermal[i] = p_term[i] * pdv + 0.5 * visc_heat
+            dthermal[i] = end_force(i, visc_heat, pdv, part.rho, pre, const)
             v_sig[i] = vmax

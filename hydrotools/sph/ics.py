@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from hydrotools.io.datasets import atomic_path
-from hydrotools.sph.forces import ENTROPY
-from hydrotools.sph.integrate import Particles, SPHParams
+from hydrotools.sph import schemes
 from hydrotools.sph.kernels import VOLUME
+from hydrotools.sph.particles import Particles, SPHParams, wrap
 
 
 def cubic_lattice(n: tuple[int, ...], lo: tuple[float, ...], hi: tuple[float, ...]) -> np.ndarray:
@@ -96,10 +96,8 @@ def _gas(
     n = len(pos)
     rho = np.broadcast_to(np.asarray(rho, float), (n,))
     P = np.broadcast_to(np.asarray(P, float), (n,))
-    thermal = (
-        P / rho**params.gamma if params.formulation == ENTROPY else P / ((params.gamma - 1) * rho)
-    )
-    H = (params.n_ngb * m / (VOLUME[params.dim - 1] * rho)) ** (1.0 / params.dim)
+    thermal = schemes.of(params).thermal_from_pressure(P, rho, params)
+    H = (params.scheme.n_ngb * m / (VOLUME[params.dim - 1] * rho)) ** (1.0 / params.dim)
     vel = np.zeros((n, 3)) if vel is None else vel
     return Particles(pos, vel, np.full(n, m), np.array(thermal), np.array(H), np.arange(1, n + 1))
 
@@ -139,13 +137,14 @@ def sedov(
     r = np.sqrt(((pos - centre) ** 2).sum(axis=1))
     H = p.H[0]
     w = np.array(
-        [kernel_values(params.kernel, params.dim, ri, H)[0] if ri < H else 0.0 for ri in r]
+        [
+            kernel_values(params.scheme.kernel_code, params.dim, ri, H)[0] if ri < H else 0.0
+            for ri in r
+        ]
     )
     du = E * w / (p.mass * w.sum())  # sum m du = E
     u = P0 / ((params.gamma - 1) * rho) + du
-    p.thermal = (
-        (params.gamma - 1) * u / rho ** (params.gamma - 1) if params.formulation == ENTROPY else u
-    )
+    p.thermal = schemes.of(params).thermal_from_energy(u, rho, params)
     return p
 
 
@@ -192,7 +191,7 @@ def make_glass(
     velocities are damped by exp(-dt / t_damp) with t_damp = 0.1 sound-crossing times of a
     smoothing length. ``n_side^dim`` particles in the box of ``params``.
     """
-    from hydrotools.sph.integrate import compute_forces, courant_step, sort_by_cell, wrap
+    from hydrotools.sph.step import compute_forces, courant_step, sort_by_cell
 
     rng = np.random.default_rng(seed)
     d = params.dim
@@ -238,7 +237,7 @@ def kelvin_helmholtz(
     vel[:, 1] = perturbation * np.sin(4 * np.pi * pos[:, 0])
     p = _gas(pos, 1.0, rho, np.full(len(pos), pressure), params, vel)
     p.mass = rho * float(np.prod(params.box[:2])) / len(pos)
-    p.H = (params.n_ngb * p.mass / (VOLUME[1] * rho)) ** 0.5
+    p.H = (params.scheme.n_ngb * p.mass / (VOLUME[1] * rho)) ** 0.5
     return p
 
 
@@ -260,7 +259,8 @@ def cached_glass(n_side: int, params: SPHParams, steps: int, seed: int = 1) -> n
     """
     d = params.dim
     box = "x".join(f"{b:g}" for b in params.box[:d])
-    name = f"glass_{d}d_n{n_side}_box{box}_k{params.kernel}_ngb{params.n_ngb:g}_s{steps}_seed{seed}"
+    k, ngb = params.scheme.kernel_code, params.scheme.n_ngb
+    name = f"glass_{d}d_n{n_side}_box{box}_k{k}_ngb{ngb:g}_s{steps}_seed{seed}"
     path = glass_cache_dir() / f"{name}.npy"
     if path.is_file():
         pos = np.load(path)

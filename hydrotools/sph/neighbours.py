@@ -11,10 +11,30 @@ minimum image where a search spans a whole axis; both need every search radius b
 the box. Along an axis with fewer than three cells the particles share one cell.
 """
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
 _JIT = {"cache": True, "nogil": True}
+
+
+class Cells(NamedTuple):
+    """A cell grid's arrays as the numba loops take them (:meth:`CellGrid.cells`).
+
+    ``pos`` (M, 3): the positions in the cells' order; ``order`` (M,): their particle indices;
+    ``start`` (C + 1,): where each cell's run of ``order`` begins; ``lo``, ``cell_len``,
+    ``ncell``, ``length`` (3,): origin, cell side, cells and length per axis.
+    """
+
+    pos: np.ndarray
+    order: np.ndarray
+    start: np.ndarray
+    lo: np.ndarray
+    cell_len: np.ndarray
+    ncell: np.ndarray
+    length: np.ndarray
+    periodic: bool
 
 
 class CellGrid:
@@ -47,7 +67,6 @@ class CellGrid:
             ncell[d] = n if n >= 3 else 1
         self.ncell = ncell
         self.cell_len = np.where(ncell > 1, length / ncell, length)
-        self.cell_size = float(cell_size)
         self.lo = np.asarray(lo, dtype=np.float64)
         self.length = np.asarray(length, dtype=np.float64)
         self.periodic = bool(periodic)
@@ -59,6 +78,25 @@ class CellGrid:
     def cell_positions(self, pos: np.ndarray) -> np.ndarray:
         """The positions (N, 3) in the order of the cells (``pos`` itself when sorted)."""
         return pos if self.sorted else pos[self.order]
+
+    def cells(self, pos: np.ndarray, order: np.ndarray | None = None) -> Cells:
+        """The :class:`Cells` of this grid for the positions ``pos`` (N, 3) it was built from;
+        ``order``: the particle indices of the cells' order when they are not those of
+        ``pos`` (a grid of a subset: ``pos[order]`` are then the positions in cell order)."""
+        if order is None:
+            order, cell_pos = self.order, self.cell_positions(pos)
+        else:
+            cell_pos = pos[order]
+        return Cells(
+            cell_pos,
+            order,
+            self.cell_start,
+            self.lo,
+            self.cell_len,
+            self.ncell,
+            self.length,
+            self.periodic,
+        )
 
 
 @numba.njit(inline="always", **_JIT)

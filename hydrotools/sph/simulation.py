@@ -22,21 +22,11 @@ from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset, write_dataset
 from hydrotools.io.snapshots import read_snapshot, write_snapshot
-from hydrotools.sph import forces as F
-from hydrotools.sph import ics
-from hydrotools.sph.config import SPHRunConfig
-from hydrotools.sph.integrate import (
-    Particles,
-    SPHParams,
-    compute_forces,
-    conserved,
-    courant_step,
-    internal_energy,
-    kdk_step,
-    sort_by_cell,
-)
-from hydrotools.sph.kernels import KERNELS
-from hydrotools.sph.subgrid import Stars, Subgrid
+from hydrotools.sph import ics, schemes
+from hydrotools.sph.config import SchemeConfig, SPHRunConfig
+from hydrotools.sph.particles import Particles, SPHParams
+from hydrotools.sph.step import compute_forces, conserved, courant_step, kdk_step, sort_by_cell
+from hydrotools.sph.subgrid import SFR, WIND_UNTIL, X_COLD, Stars, Subgrid
 from hydrotools.sph.timebins import advance
 from hydrotools.units import UnitSystem
 
@@ -50,21 +40,7 @@ def scheme_params(cfg: SPHRunConfig) -> SPHParams:
         "box": (cfg.box_size,) * 3,
         "kh": (1.0, 1.0, 1.0),
     }[cfg.problem]
-    s = cfg.scheme
-    return SPHParams(
-        dim=cfg.dim,
-        box=box,
-        periodic=True,
-        gamma=cfg.gamma,
-        kernel=KERNELS[s.kernel],
-        n_ngb=s.n_ngb,
-        viscosity=F.VISCOSITIES[s.viscosity],
-        alpha=s.alpha,
-        beta=s.beta,
-        balsara=s.balsara,
-        formulation=F.FORMULATIONS[s.formulation],
-        courant=s.courant,
-    )
+    return SPHParams(dim=cfg.dim, box=box, periodic=True, gamma=cfg.gamma, scheme=cfg.scheme)
 
 
 def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
@@ -75,7 +51,9 @@ def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
     if cfg.problem == "sod":
         cubes = None
         if cfg.glass_steps > 0 and cfg.dim == 3:
-            unit = SPHParams(dim=3, n_ngb=prm.n_ngb, kernel=prm.kernel)
+            unit = SPHParams(
+                dim=3, scheme=SchemeConfig(kernel=prm.scheme.kernel, n_ngb=prm.scheme.n_ngb)
+            )
             n_right = round(cfg.cross_section * (0.125) ** (1 / 3))
             cubes = tuple(
                 ics.cached_glass(n, unit, cfg.glass_steps) for n in (cfg.cross_section, n_right)
@@ -122,34 +100,26 @@ def snapshot_times(cfg: SPHRunConfig) -> np.ndarray:
 
 
 def _gas(p: Particles, prm: SPHParams, units: UnitSystem) -> dict[str, np.ndarray]:
-    u = internal_energy(p, prm)
-    A = p.thermal if prm.formulation == F.ENTROPY else p.P / p.rho**prm.gamma
     out = {
         "Coordinates": p.pos,
         "Velocities": p.vel,
         "Masses": p.mass,
         "ParticleIDs": p.ids.astype(np.uint64),
-        "InternalEnergy": u,
         "Density": p.rho,
         "SmoothingLength": p.H,
-        "Entropy": A,
-        "Pressure": p.P,
-        "thermal_variable": p.thermal,
-        # the force state of the last step (computed with predicted v and A), so that a
-        # restart continues exactly as the uninterrupted run would
+        # the force state of the last step, so that a restart continues exactly as the
+        # uninterrupted run would
         "Acceleration": p.acc,
-        "ThermalRate": p.dthermal,
         "SignalVelocity": p.v_sig,
         "NumberOfNeighbours": p.n_ngb,
         "VelocityDivergence": p.div_v,
-        "GradHFactor": p.f_grad,
-        "BalsaraFactor": p.balsara,
+        **schemes.of(prm).snapshot_fields(p, prm),
     }
-    if p.sfr is not None:  # subgrid state (GADGET-4's StarFormationRate is in Msun/yr)
-        out["StarFormationRate"] = p.sfr * units.mass / units.time * YEAR / M_SUN
-        out["ColdGasFraction"] = p.x_cold
-    if p.wind_until is not None:
-        out["WindDecoupledUntil"] = p.wind_until
+    if SFR in p.extra:  # subgrid state (GADGET-4's StarFormationRate is in Msun/yr)
+        out["StarFormationRate"] = p.extra[SFR] * units.mass / units.time * YEAR / M_SUN
+        out["ColdGasFraction"] = p.extra[X_COLD]
+    if WIND_UNTIL in p.extra:
+        out["WindDecoupledUntil"] = p.extra[WIND_UNTIL]
     return out
 
 
@@ -168,15 +138,16 @@ def write_glass(p: Particles, prm: SPHParams, path: Path, parameters: dict) -> P
     )
 
 
-def particles_from_snapshot(snap: dict) -> Particles:
-    """Particles from a snapshot written by :func:`run` (restart)."""
+def particles_from_snapshot(snap: dict, prm: SPHParams) -> Particles:
+    """Particles from a snapshot written by :func:`run` (restart) with the scheme of ``prm``."""
     g = snap["gas"]
+    scheme = schemes.of(prm)
     try:
         p = Particles(
             np.array(g["Coordinates"], dtype=float),
             np.array(g["Velocities"], dtype=float),
             np.array(g["Masses"], dtype=float),
-            np.array(g["thermal_variable"], dtype=float),
+            np.array(g[scheme.THERMAL], dtype=float),
             np.array(g["SmoothingLength"], dtype=float),
             np.array(g["ParticleIDs"], dtype=np.int64),
             time=snap["time"],
@@ -185,17 +156,13 @@ def particles_from_snapshot(snap: dict) -> Particles:
         raise DataFileError(f"snapshot lacks {exc} needed to restart") from None
     if "Acceleration" in g:
         p.acc = np.array(g["Acceleration"], dtype=float)
-        p.dthermal = np.array(g["ThermalRate"], dtype=float)
         p.v_sig = np.array(g["SignalVelocity"], dtype=float)
         p.rho = np.array(g["Density"], dtype=float)
-        p.P = np.array(g["Pressure"], dtype=float)
         p.n_ngb = np.array(g["NumberOfNeighbours"], dtype=np.int64)
         p.div_v = np.array(g["VelocityDivergence"], dtype=float)
-        if "GradHFactor" in g:
-            p.f_grad = np.array(g["GradHFactor"], dtype=float)
-            p.balsara = np.array(g["BalsaraFactor"], dtype=float)
+        scheme.read_force_state(p, g)
     if "WindDecoupledUntil" in g:
-        p.wind_until = np.array(g["WindDecoupledUntil"], dtype=float)
+        p.extra[WIND_UNTIL] = np.array(g["WindDecoupledUntil"], dtype=float)
     return p
 
 
@@ -256,11 +223,12 @@ def _diag_row(
     )
     if sub is not None:
         T = sub.temperatures(p, prm)
-        multiphase = p.x_cold > 0 if p.x_cold is not None else np.zeros(p.n, dtype=bool)
+        x_cold, sfr = p.extra.get(X_COLD), p.extra.get(SFR)
+        multiphase = x_cold > 0 if x_cold is not None else np.zeros(p.n, dtype=bool)
         nH = sub.cfg.hydrogen_fraction * p.rho * sub.units.density / M_PROTON
         row.update(
             mean_nH=float(np.average(nH, weights=p.mass)),
-            sfr=float(p.sfr.sum()) if p.sfr is not None else 0.0,
+            sfr=float(sfr.sum()) if sfr is not None else 0.0,
             stellar_mass=float(stars.mass.sum()),
             n_star_particles=float(stars.n),
             mean_temperature=float(np.average(T, weights=p.mass)),
@@ -357,7 +325,7 @@ def run(
         if not snaps:
             raise DataFileError(f"--resume: no snapshot in {out_dir}")
         snap = read_snapshot(snaps[-1])
-        p = particles_from_snapshot(snap)
+        p = particles_from_snapshot(snap, prm)
         stars = Stars.from_snapshot(snap["stars"])
         diag = out_dir / "diagnostics.nc"
         if diag.exists():
@@ -387,8 +355,7 @@ def run(
         if cfg.problem == "box" and not resume:
             # start at exactly T0: the energy of the SPH density, not of the nominal one
             _, u0 = box_state(cfg)
-            g1 = prm.gamma - 1.0
-            p.thermal = g1 * u0 / p.rho**g1 if prm.formulation == F.ENTROPY else np.full(p.n, u0)
+            p.thermal = schemes.of(prm).thermal_from_energy(np.full(p.n, u0), p.rho, prm)
             compute_forces(p, prm)
     if not rows:
         if sub is not None:  # a step of zero length: the rates and phases of the start

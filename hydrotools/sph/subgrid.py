@@ -58,12 +58,19 @@ from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset
 from hydrotools.sfr.sh03 import N_S, S_BETA, S_RHOTH, effective_state
 from hydrotools.sfr.winds import wind_speed
-from hydrotools.sph import forces as F
+from hydrotools.sph import schemes
 from hydrotools.sph.config import PhysicsConfig
-from hydrotools.sph.integrate import Particles, SPHParams, internal_energy, pressure, wrap
+from hydrotools.sph.particles import DECOUPLED_UNTIL, Particles, SPHParams, wrap
 from hydrotools.units import UnitSystem
 
 _JIT = {"cache": True, "nogil": True}
+
+#: the subgrid state per gas particle, in :attr:`Particles.extra`: the time until which a wind
+#: particle stays hydrodynamically decoupled (absent: no winds yet), the star formation rate
+#: [internal mass / time] and the SH03 cold gas fraction (absent before the first step)
+WIND_UNTIL = DECOUPLED_UNTIL
+SFR = "sfr"
+X_COLD = "x_cold"
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -254,16 +261,14 @@ class Subgrid:
     # -- conversions ----------------------------------------------------------------------
     def _cgs(self, p: Particles, prm: SPHParams) -> tuple[np.ndarray, np.ndarray]:
         """Density [g cm^-3] and specific energy [erg g^-1] of the gas particles."""
-        return p.rho * self.units.density, internal_energy(p, prm) * self.units.specific_energy
+        u = schemes.of(prm).internal_energy(p.thermal, p.rho, prm)
+        return p.rho * self.units.density, u * self.units.specific_energy
 
     def _set_energy(self, p: Particles, prm: SPHParams, u_cgs: np.ndarray) -> None:
-        u = u_cgs / self.units.specific_energy
-        if prm.formulation == F.ENTROPY:
-            p.thermal = (prm.gamma - 1.0) * u / p.rho ** (prm.gamma - 1.0)
-        else:
-            p.thermal = u
-        p.P = pressure(p.thermal, p.rho, prm)
-        p.c = np.sqrt(prm.gamma * p.P / p.rho)
+        scheme = schemes.of(prm)
+        p.thermal = scheme.thermal_from_energy(u_cgs / self.units.specific_energy, p.rho, prm)
+        p.P = scheme.pressure(p.thermal, p.rho, prm)
+        p.c = scheme.sound_speed(p.P, p.rho, prm)
 
     def temperatures(self, p: Particles, prm: SPHParams) -> np.ndarray:
         """Temperature [K] of every gas particle (equilibrium mu; the effective temperature
@@ -325,8 +330,8 @@ class Subgrid:
         Returns the step's :class:`StepReport` and the next free particle ID.
         """
         rep = StepReport()
-        if p.wind_until is None:
-            p.wind_until = np.full(p.n, -np.inf)
+        if WIND_UNTIL not in p.extra:
+            p.extra[WIND_UNTIL] = np.full(p.n, -np.inf)
         self._recouple(p)
         active = self._coupled(p)
         rho, u = self._cgs(p, prm)
@@ -355,9 +360,9 @@ class Subgrid:
             rate = self._katz96_rate(p, prm, rho, u, active)
         rep.radiated_energy = float(np.sum(p.mass * (u - u_new))) / self.units.specific_energy
         self._set_energy(p, prm, u_new)
-        p.x_cold = x
-        p.sfr = rate * self.units.time * p.mass  # internal mass per internal time
-        rep.sfr = float(p.sfr.sum())
+        p.extra[X_COLD] = x
+        p.extra[SFR] = rate * self.units.time * p.mass  # internal mass per internal time
+        rep.sfr = float(p.extra[SFR].sum())
         if self.cfg.star_formation != "none":
             next_id = self._form_stars(p, stars, prm, rate * dt_s, rep, next_id)
         return rep, next_id
@@ -435,7 +440,7 @@ class Subgrid:
         direction /= np.linalg.norm(direction, axis=1, keepdims=True)
         p.vel[k] += self.v_wind * direction
         travel = self.cfg.wind_free_travel * KPC / self.units.length
-        p.wind_until[k] = p.time + travel / self.v_wind
+        p.extra[WIND_UNTIL][k] = p.time + travel / self.v_wind
         rep.wind_mass = float(p.mass[k].sum())
         rep.n_winds = int(k.size)
 
@@ -445,4 +450,4 @@ class Subgrid:
         if dec is None or self.sh03 is None or p.rho is None:
             return
         low = dec & (p.rho * self.units.density < self.cfg.wind_recouple_density * self.s[S_RHOTH])
-        p.wind_until[low] = -np.inf
+        p.extra[WIND_UNTIL][low] = -np.inf

@@ -1,21 +1,28 @@
 """Individual power-of-two time steps: GADGET-2's timeline with a wake-up limiter.
 
 An interval [t_a, t_b] between two outputs is divided into 2^MAX_BIN ticks. Particle i steps
-with dt_i = (t_b - t_a) / 2^b_i, its bin b_i the smallest with dt_i <= C H_i / v_sig,i (the
-seed's Delta t_CV), and a step may begin only at a tick that is a multiple of its length, so
-the particles ending a step at the same tick are synchronised there and all of them end at
-t_b. Every system step drifts all particles to the next tick where some step ends (with
-their half-step velocities, and the density and H of the inactive ones predicted from
-div v); the particles ending there (the active set) get new densities and forces, with the
-velocities and entropies of the others predicted to that time, close their step with a
-half kick and open the next with another, in the KDK form of the global scheme.
+with dt_i = (t_b - t_a) / 2^b_i, its bin b_i the smallest with dt_i at most the scheme's time
+step (GADGET-2: C H_i / v_sig,i, the seed's Delta t_CV), and a step may begin only at a tick
+that is a multiple of its length, so the particles ending a step at the same tick are
+synchronised there and all of them end at t_b. Every system step drifts all particles to the
+next tick where some step ends (with their half-step velocities, and the density and H of the
+inactive ones predicted from div v); the particles ending there (the active set) get new
+densities and forces, with the velocities and entropies of the others predicted to that time,
+close their step with a half kick and open the next with another, in the KDK form of the
+global scheme.
 
 Limiter (Saitoh & Makino 2009; SWIFT's time-step limiter): no particle steps more than
 2^LIMIT times longer than a neighbour. An active particle's bin is raised to at least its
 neighbours' largest bin minus LIMIT, and neighbours whose bin is smaller than its own minus
 LIMIT are woken: their step is cut short at the current tick (their opening kick corrected
 to the shortened step), they get new forces there and start a short step. Without this, cold
-gas ahead of a blast would sleep through the shock's arrival.
+gas ahead of a blast would sleep through the shock's arrival. The neighbour search runs in
+parallel over the active particles, each writing only its own elements: it counts the
+neighbours it wakes, and a second pass over the waking ones lists them in slices of a buffer
+of their own; the woken set is their union.
+
+The timeline's per-particle state (bins, step starts) lives in ``Particles.extra`` under
+:data:`TIME_BIN` and :data:`STEP_START`.
 
 Momentum is no longer conserved to round-off (a pair's forces act over different steps); it
 is with global steps, which stay the default.
@@ -29,54 +36,90 @@ import numba
 import numpy as np
 
 from hydrotools.errors import ConvergenceError
+from hydrotools.sph import schemes
 from hydrotools.sph.density import CHUNK
-from hydrotools.sph.integrate import (
-    Particles,
-    SPHParams,
-    cell_grid,
-    compute_forces,
-    drift,
-)
 from hydrotools.sph.neighbours import ROWS, CellGrid, neighbour_ranges, separation
+from hydrotools.sph.particles import Particles, SPHParams
+from hydrotools.sph.step import cell_grid, compute_forces, drift
 
 #: ticks per interval are 2^MAX_BIN
 MAX_BIN = 40
 #: a particle's step is at most 2^LIMIT times its neighbours'
 LIMIT = 2
+#: the per-particle state of the timeline in :attr:`Particles.extra`: the bin b of each
+#: particle (dt = span / 2^b) and the tick at which its current step began
+TIME_BIN = "time_bin"
+STEP_START = "step_start"
+
+
+@numba.njit(inline="always", cache=True, nogil=True)
+def _walk(i, cells, pos, H, bins, limit, rows, shifts, woken, at):
+    """The neighbours j of particle i (r_ij < H_i): their largest bin, and how many have a bin
+    below bins[i] - ``limit`` (their indices written to ``woken[at:]`` unless ``woken`` is
+    empty). Returns ``(rows, shifts, b_max, n_woken)``."""
+    xi = (pos[i, 0], pos[i, 1], pos[i, 2])
+    rows, shifts, k_rows, _, _ = neighbour_ranges(
+        xi,
+        H[i],
+        cells.lo,
+        cells.cell_len,
+        cells.ncell,
+        cells.length,
+        cells.periodic,
+        cells.start,
+        rows,
+        shifts,
+    )
+    H2 = H[i] * H[i]
+    b_max = 0
+    n_woken = 0
+    for k in range(k_rows):
+        for s in range(rows[k, 0], rows[k, 1]):
+            j = cells.order[s]
+            _, _, _, r2 = separation(xi, pos[j], cells.length, cells.periodic)
+            if r2 < H2:
+                b_max = max(b_max, bins[j])
+                if bins[j] < bins[i] - limit:
+                    if woken.size > 0:
+                        woken[at + n_woken] = j
+                    n_woken += 1
+    return rows, shifts, b_max, n_woken
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
-def neighbour_bins(
-    pos, H, bins, targets, lo, cell_len, ncell, length, periodic, order, start, limit, out, wake
-):
-    """For each target i: the largest bin among its neighbours (r < H_i) into ``out[i]``, and
-    ``wake[j] = True`` for neighbours whose bin is below bins[i] - ``limit``."""
+def neighbour_bins(cells, pos, H, bins, targets, limit, out, n_woken):
+    """For each target t (particle i = targets[t]; in parallel): the largest bin among its
+    neighbours (r < H_i) into ``out[i]`` and the number of neighbours whose bin is below
+    bins[i] - ``limit`` into ``n_woken[t]`` (each iteration writes only its own elements)."""
+    n = targets.size
+    for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
+        rows = np.empty((ROWS, 2), dtype=np.int64)
+        shifts = np.empty((ROWS, 3))
+        none = np.empty(0, dtype=np.int64)
+        for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+            i = targets[t]
+            rows, shifts, b_max, n_w = _walk(i, cells, pos, H, bins, limit, rows, shifts, none, 0)
+            out[i] = b_max
+            n_woken[t] = n_w
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def woken_neighbours(cells, pos, H, bins, targets, limit, first, woken):
+    """For each target t (in parallel): the neighbours that :func:`neighbour_bins` counted for
+    it, into its own slice ``woken[first[t]:first[t + 1]]``."""
     n = targets.size
     for chunk in numba.prange((n + CHUNK - 1) // CHUNK):
         rows = np.empty((ROWS, 2), dtype=np.int64)
         shifts = np.empty((ROWS, 3))
         for t in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
-            i = targets[t]
-            xi = (pos[i, 0], pos[i, 1], pos[i, 2])
-            rows, shifts, k_rows, _, _ = neighbour_ranges(
-                xi, H[i], lo, cell_len, ncell, length, periodic, start, rows, shifts
+            rows, shifts, _, _ = _walk(
+                targets[t], cells, pos, H, bins, limit, rows, shifts, woken, first[t]
             )
-            H2 = H[i] * H[i]
-            b_max = 0
-            for k in range(k_rows):
-                for s in range(rows[k, 0], rows[k, 1]):
-                    j = order[s]
-                    _, _, _, r2 = separation(xi, pos[j], length, periodic)
-                    if r2 < H2:
-                        b_max = max(b_max, bins[j])
-                        if bins[j] < bins[i] - limit:
-                            wake[j] = True
-            out[i] = b_max
 
 
 def _courant_bins(p: Particles, prm: SPHParams, idx: np.ndarray, span: float) -> np.ndarray:
-    """Smallest bins b with span / 2^b <= C H / v_sig for the particles ``idx``."""
-    dt = prm.courant * p.H[idx] / p.v_sig[idx]
+    """Smallest bins b with span / 2^b <= the scheme's time step for the particles ``idx``."""
+    dt = schemes.of(prm).time_step(p, prm, idx)
     b = np.ceil(np.log2(span / dt)).astype(np.int64)
     if np.any(b > MAX_BIN):
         k = idx[int(np.argmax(b))]
@@ -106,27 +149,21 @@ def _limit(
     the cells of the current positions (built when not given)."""
     if grid is None:
         grid = cell_grid(p, prm)
-    all_bins = p.time_bin.copy()
+    all_bins = p.extra[TIME_BIN].copy()
     all_bins[idx] = bins
     out = np.zeros(p.n, dtype=np.int64)
-    wake = np.zeros(p.n, dtype=np.bool_)
-    neighbour_bins(
-        p.pos,
-        p.H,
-        all_bins,
-        idx,
-        grid.lo,
-        grid.cell_len,
-        grid.ncell,
-        grid.length,
-        prm.periodic,
-        grid.order,
-        grid.cell_start,
-        LIMIT,
-        out,
-        wake,
-    )
+    n_woken = np.zeros(idx.size, dtype=np.int64)
+    cells = grid.cells(p.pos)
+    neighbour_bins(cells, p.pos, p.H, all_bins, idx, LIMIT, out, n_woken)
     bins[:] = np.maximum(bins, out[idx] - LIMIT)
+    wake = np.zeros(p.n, dtype=np.bool_)
+    waking = np.nonzero(n_woken)[0]
+    if waking.size:  # each waking particle lists its neighbours in a slice of its own
+        first = np.zeros(waking.size + 1, dtype=np.int64)
+        np.cumsum(n_woken[waking], out=first[1:])
+        woken = np.empty(first[-1], dtype=np.int64)
+        woken_neighbours(cells, p.pos, p.H, all_bins, idx[waking], LIMIT, first, woken)
+        wake[woken] = True
     wake[idx] = False
     return wake
 
@@ -162,21 +199,21 @@ def advance(
     span = t_end - t0
     tick = span / 2.0**MAX_BIN
     every = np.arange(p.n)
-    p.time_bin = _courant_bins(p, prm, every, span)
-    _limit(p, prm, every, p.time_bin)
-    p.step_start = np.zeros(p.n, dtype=np.int64)
-    _kick(p, p.time_bin, every, tick, 0.5)
+    p.extra[TIME_BIN] = _courant_bins(p, prm, every, span)
+    _limit(p, prm, every, p.extra[TIME_BIN])
+    p.extra[STEP_START] = np.zeros(p.n, dtype=np.int64)
+    _kick(p, p.extra[TIME_BIN], every, tick, 0.5)
     now = 0
     steps = 0
     total = 1 << MAX_BIN
     while now < total:
-        ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
+        ends = _ends(p)
         nxt = int(ends.min())
         dt_sys = (nxt - now) * tick
         grid = drift(p, prm, dt_sys)
         now = nxt
         p.time = t0 + now * tick if now < total else t_end
-        ends = p.step_start + (1 << (MAX_BIN - p.time_bin))
+        ends = _ends(p)
         active = np.nonzero(ends == now)[0]
         updated = _close_and_reopen(p, prm, active, now, tick, span, ends, grid)
         steps += 1
@@ -185,6 +222,11 @@ def advance(
         if steps > max_steps:
             raise ConvergenceError(f"more than max_steps = {max_steps} steps")
     return steps
+
+
+def _ends(p: Particles) -> np.ndarray:
+    """The tick at which each particle's current step ends."""
+    return p.extra[STEP_START] + (1 << (MAX_BIN - p.extra[TIME_BIN]))
 
 
 def _kick(p: Particles, bins: np.ndarray, idx: np.ndarray, tick: float, frac: float) -> None:
@@ -199,7 +241,8 @@ def _predicted(p: Particles, now: int, tick: float) -> tuple[np.ndarray, np.ndar
     from the middle of its current step (the half-step values of the KDK scheme)."""
     vel = np.empty_like(p.vel)
     thermal = np.empty_like(p.thermal)
-    _predict(p.vel, p.acc, p.thermal, p.dthermal, p.step_start, p.time_bin, now, tick, vel, thermal)
+    start, bins = p.extra[STEP_START], p.extra[TIME_BIN]
+    _predict(p.vel, p.acc, p.thermal, p.dthermal, start, bins, now, tick, vel, thermal)
     return vel, thermal
 
 
@@ -220,22 +263,23 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
     particles got new forces."""
     vel, thermal = _predicted(p, now, tick)
     compute_forces(p, prm, vel, thermal, active=active, grid=grid)
-    _kick(p, p.time_bin[active], active, tick, 0.5)  # closing half kick
+    time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
+    _kick(p, time_bin[active], active, tick, 0.5)  # closing half kick
     if now == 1 << MAX_BIN:
         return active.size
     bins = _align(_courant_bins(p, prm, active, span), now)
     wake = _limit(p, prm, active, bins, grid)
     bins = _align(bins, now)
-    p.time_bin[active] = bins
-    p.step_start[active] = now
+    time_bin[active] = bins
+    step_start[active] = now
     _kick(p, bins, active, tick, 0.5)  # opening half kick of the next step
     woken = np.nonzero(wake & (ends > now))[0]
     if not woken.size:
         return active.size
     # cut the woken particles' steps short at `now`: take back the part of the opening kick
     # beyond `now`, then close and reopen them like the active ones
-    done = (now - p.step_start[woken]) * tick
-    full = (2.0 ** (MAX_BIN - p.time_bin[woken])) * tick
+    done = (now - step_start[woken]) * tick
+    full = (2.0 ** (MAX_BIN - time_bin[woken])) * tick
     p.vel[woken] -= p.acc[woken] * (0.5 * (full - done))[:, None]
     p.thermal[woken] -= p.dthermal[woken] * 0.5 * (full - done)
     vel, thermal = _predicted(p, now, tick)
@@ -249,7 +293,7 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
     bins_w = _courant_bins(p, prm, woken, span)
     _limit(p, prm, woken, bins_w, grid)  # at least the waking neighbour's bin - LIMIT
     bins_w = _align(bins_w, now)
-    p.time_bin[woken] = bins_w
-    p.step_start[woken] = now
+    time_bin[woken] = bins_w
+    step_start[woken] = now
     _kick(p, bins_w, woken, tick, 0.5)
     return active.size + woken.size

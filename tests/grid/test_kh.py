@@ -12,8 +12,8 @@ from hydrotools.exact.kelvin_helmholtz import (
     profiles,
 )
 from hydrotools.sph.config import SPHRunConfig
-from hydrotools.sph.integrate import compute_forces
 from hydrotools.sph.simulation import initial_conditions, scheme_params
+from hydrotools.sph.step import compute_forces
 
 SIGMA = linear_growth_rate()
 

@@ -28,8 +28,9 @@ def gadget4_path() -> Path:
 def glass():
     """A 16^3 glass in the unit periodic box (rho = 1, 48 neighbours) as an SPHField."""
     from hydrotools.post.estimates import SPHField
+    from hydrotools.sph.config import SchemeConfig
     from hydrotools.sph.ics import make_glass
-    from hydrotools.sph.integrate import SPHParams
+    from hydrotools.sph.particles import SPHParams
 
-    p = make_glass(16, SPHParams(dim=3, n_ngb=48.0), steps=150, seed=3)
+    p = make_glass(16, SPHParams(dim=3, scheme=SchemeConfig(n_ngb=48.0)), steps=150, seed=3)
     return SPHField(p.pos, p.H, p.mass, p.rho, np.ones(3))

@@ -228,12 +228,13 @@ def test_density_sum_reproduces_swift_and_gadget4(swift_path, gadget4_path):
 @pytest.mark.slow
 def test_glass_errors_shrink_more_slowly():
     """On glasses at a fixed neighbour number the disorder error does not shrink with H."""
+    from hydrotools.sph.config import SchemeConfig
     from hydrotools.sph.ics import make_glass
-    from hydrotools.sph.integrate import SPHParams
+    from hydrotools.sph.particles import SPHParams
 
     H, err = [], []
     for n in (12, 16, 24):
-        p = make_glass(n, SPHParams(dim=3, n_ngb=48.0), steps=150, seed=3)
+        p = make_glass(n, SPHParams(dim=3, scheme=SchemeConfig(n_ngb=48.0)), steps=150, seed=3)
         field = SPHField(p.pos, p.H, p.mass, p.rho, np.ones(3))
         f, grad = wave(field.pos)
         err.append(rms(field.sums(f)["gradient_phi1"][:, 0, :2] - grad) / K)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hydrotools.errors import ConvergenceError
-from hydrotools.sph.density import compute_density
+from hydrotools.sph.density import compute_density, density_grid
 from hydrotools.sph.kernels import CUBIC, WENDLAND_C2, kernel_values
 from hydrotools.sph.neighbours import CellGrid, count_neighbours
 
@@ -85,9 +85,8 @@ def test_uniform_lattice(kernel, dim, n, n_ngb):
     N = len(pos)
     mass = np.full(N, 1.0 / N)  # rho = 1 in the unit box
     H0 = np.full(N, 0.8 * (n_ngb / (VOLUME[dim] * N)) ** (1 / dim))  # start off the answer
-    out = compute_density(
-        pos, np.zeros((N, 3)), mass, H0, n_ngb, kernel, dim, np.zeros(3), np.ones(3), True
-    )
+    grid = density_grid(pos, H0, dim, np.zeros(3), np.ones(3), True)
+    out = compute_density(pos, np.zeros((N, 3)), mass, H0, n_ngb, kernel, grid)
     # constraint holds to the Newton tolerance
     # H is accepted when the Newton step is below 1e-6 H, so the constraint holds to ~1e-5
     np.testing.assert_allclose(VOLUME[dim] * out["H"] ** dim * out["rho"], n_ngb * mass, rtol=1e-5)
@@ -107,9 +106,9 @@ def test_against_brute_force_random_positions():
     pos = np.zeros((N, 3))
     pos[:] = rng.random((N, 3))
     mass = rng.uniform(0.5, 1.5, N) / N
-    out = compute_density(
-        pos, np.zeros((N, 3)), mass, np.full(N, 0.1), 48.0, CUBIC, 3, np.zeros(3), np.ones(3), True
-    )
+    H0 = np.full(N, 0.1)
+    grid = density_grid(pos, H0, 3, np.zeros(3), np.ones(3), True)
+    out = compute_density(pos, np.zeros((N, 3)), mass, H0, 48.0, CUBIC, grid)
     want = brute_density(pos, mass, out["H"], CUBIC, 3, 1.0, True)
     np.testing.assert_allclose(out["rho"], want, rtol=1e-12)
 
@@ -119,18 +118,9 @@ def test_divergence_of_a_linear_flow():
     pos = lattice(16, 3)
     N = len(pos)
     vel = 0.3 * (pos - 0.5)
-    out = compute_density(
-        pos,
-        vel,
-        np.full(N, 1.0 / N),
-        np.full(N, 0.15),
-        48.0,
-        CUBIC,
-        3,
-        np.zeros(3),
-        np.ones(3),
-        False,
-    )
+    H0 = np.full(N, 0.15)
+    grid = density_grid(pos, H0, 3, np.zeros(3), np.ones(3), False)
+    out = compute_density(pos, vel, np.full(N, 1.0 / N), H0, 48.0, CUBIC, grid)
     inner = np.all(np.abs(pos - 0.5) < 0.2, axis=1)
     # SPH reproduces linear fields exactly where the kernel is not truncated by the edge, up to
     # the lattice's sum rule error (< 2%)
@@ -142,15 +132,6 @@ def test_h_larger_than_half_the_box_is_an_error():
     pos = lattice(4, 3)
     N = len(pos)
     with pytest.raises(ConvergenceError, match="half the periodic box"):
-        compute_density(
-            pos,
-            np.zeros((N, 3)),
-            np.full(N, 1.0 / N),
-            np.full(N, 0.3),
-            200.0,
-            CUBIC,
-            3,
-            np.zeros(3),
-            np.ones(3),
-            True,
-        )
+        H0 = np.full(N, 0.3)
+        grid = density_grid(pos, H0, 3, np.zeros(3), np.ones(3), True)
+        compute_density(pos, np.zeros((N, 3)), np.full(N, 1.0 / N), H0, 200.0, CUBIC, grid)

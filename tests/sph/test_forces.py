@@ -3,14 +3,17 @@
 import numpy as np
 import pytest
 
-from hydrotools.sph.forces import ENERGY, ENTROPY, MONAGHAN, SIGNAL
-from hydrotools.sph.integrate import Particles, SPHParams, compute_forces
+from hydrotools.sph.config import SchemeConfig
 from hydrotools.sph.kernels import CUBIC, kernel_values
+from hydrotools.sph.particles import Particles, SPHParams
+from hydrotools.sph.schemes.gadget2.hydro import MONAGHAN_EPS
+from hydrotools.sph.step import compute_forces
 
 
 def direct(p, prm, f_grad, balsara):
     """The momentum and entropy equations of hydrotools.sph.forces, pair by pair in Python."""
     n = p.n
+    s = prm.scheme
     acc = np.zeros((n, 3))
     dA = np.zeros(n)
     du = np.zeros(n)
@@ -30,12 +33,12 @@ def direct(p, prm, f_grad, balsara):
             Pi = 0.0
             if w < 0:
                 rb = 0.5 * (p.rho[i] + p.rho[j])
-                if prm.viscosity == SIGNAL:
-                    Pi = -0.5 * prm.alpha * (p.c[i] + p.c[j] - 3 * w) * w / rb
+                if s.viscosity == "signal":
+                    Pi = -0.5 * s.alpha * (p.c[i] + p.c[j] - 3 * w) * w / rb
                 else:
                     hb = 0.25 * (p.H[i] + p.H[j])
-                    mu = hb * w * r / (r * r + prm.eps * hb * hb)
-                    Pi = (-prm.alpha * 0.5 * (p.c[i] + p.c[j]) * mu + prm.beta * mu * mu) / rb
+                    mu = hb * w * r / (r * r + MONAGHAN_EPS * hb * hb)
+                    Pi = (-s.alpha * 0.5 * (p.c[i] + p.c[j]) * mu + s.beta * mu * mu) / rb
                 Pi *= 0.5 * (balsara[i] + balsara[j])
             dWb = 0.5 * (dWi + dWj)
             ti = f_grad[i] * p.P[i] / p.rho[i] ** 2
@@ -46,8 +49,8 @@ def direct(p, prm, f_grad, balsara):
     return acc, dA, du
 
 
-@pytest.mark.parametrize("viscosity", [SIGNAL, MONAGHAN])
-@pytest.mark.parametrize("formulation", [ENTROPY, ENERGY])
+@pytest.mark.parametrize("viscosity", ["signal", "monaghan"])
+@pytest.mark.parametrize("formulation", ["entropy", "energy"])
 def test_force_loop_matches_direct_sum(viscosity, formulation):
     rng = np.random.default_rng(3)
     n = 400
@@ -57,7 +60,8 @@ def test_force_loop_matches_direct_sum(viscosity, formulation):
     pos[:, :3] = rng.random((n, 3)) ** np.array([1.0, 1.6, 1.0])
     pos[:40] = 0.5 + 0.05 * rng.standard_normal((40, 3))
     pos %= 1.0
-    prm = SPHParams(dim=3, n_ngb=32.0, viscosity=viscosity, formulation=formulation, balsara=True)
+    scheme = SchemeConfig(n_ngb=32.0, viscosity=viscosity, formulation=formulation, balsara=True)
+    prm = SPHParams(dim=3, scheme=scheme)
     vel = rng.standard_normal((n, 3))
     p = Particles(
         pos,
@@ -73,7 +77,7 @@ def test_force_loop_matches_direct_sum(viscosity, formulation):
     # same sums in a different order: agreement to ~1e-12 of the largest term
     scale = np.abs(acc).max()
     np.testing.assert_allclose(p.acc, acc, atol=1e-10 * scale)
-    want = dA if formulation == ENTROPY else du
+    want = dA if formulation == "entropy" else du
     np.testing.assert_allclose(p.dthermal, want, atol=1e-10 * np.abs(want).max())
     # pairwise antisymmetry: total momentum change vanishes to round-off
     assert (
@@ -89,7 +93,7 @@ def test_force_loop_with_a_few_very_large_smoothing_lengths():
     n = 1200
     pos = rng.random((n, 3)) * np.array([1.0, 0.5, 1.0])
     pos[:4, 1] = 0.7 + 0.1 * rng.random(4)
-    prm = SPHParams(dim=3, n_ngb=32.0)
+    prm = SPHParams(dim=3, scheme=SchemeConfig(n_ngb=32.0))
     p = Particles(
         pos,
         rng.standard_normal((n, 3)),

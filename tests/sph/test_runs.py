@@ -11,7 +11,7 @@ from hydrotools.io import open_dataset
 from hydrotools.io.snapshots import read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
-from hydrotools.sph.integrate import Particles, SPHParams
+from hydrotools.sph.particles import Particles, SPHParams
 from hydrotools.sph.simulation import run
 
 SOD = ["resolution=100", "t_end=0.1", "n_snapshots=2", "scheme.n_ngb=5"]

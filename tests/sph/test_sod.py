@@ -4,15 +4,16 @@ import numpy as np
 import pytest
 
 from hydrotools.exact import solve_riemann
-from hydrotools.sph.forces import ENERGY, MONAGHAN
+from hydrotools.sph.config import SchemeConfig
 from hydrotools.sph.ics import sod
-from hydrotools.sph.integrate import SPHParams, compute_forces, conserved, courant_step, kdk_step
+from hydrotools.sph.particles import SPHParams
+from hydrotools.sph.step import compute_forces, conserved, courant_step, kdk_step
 
 T_END = 0.2
 
 
 def run(n_left, **kw):
-    prm = SPHParams(dim=1, box=(2.0, 1.0, 1.0), n_ngb=5.0, gamma=5 / 3, **kw)
+    prm = SPHParams(dim=1, box=(2.0, 1.0, 1.0), gamma=5 / 3, scheme=SchemeConfig(n_ngb=5.0, **kw))
     p = sod(n_left, prm)
     p.check(prm)
     compute_forces(p, prm)
@@ -63,7 +64,7 @@ def test_shock_position(sweep):
 
 
 @pytest.mark.parametrize(
-    "kw", [{"formulation": ENERGY}, {"viscosity": MONAGHAN}, {"balsara": False}]
+    "kw", [{"formulation": "energy"}, {"viscosity": "monaghan"}, {"balsara": False}]
 )
 def test_other_scheme_choices_solve_sod(kw):
     p, _, c0, c1 = run(200, **kw)
@@ -75,7 +76,7 @@ def test_angular_momentum_to_round_off_in_an_open_box():
     """Pair forces are central, so L is exact without periodic images (which exert torques)."""
     from hydrotools.sph.ics import gresho
 
-    prm = SPHParams(dim=2, box=(1.0, 1.0, 1.0), periodic=False, n_ngb=20.0)
+    prm = SPHParams(dim=2, box=(1.0, 1.0, 1.0), periodic=False, scheme=SchemeConfig(n_ngb=20.0))
     p = gresho(24, prm)
     compute_forces(p, prm)
     L0 = conserved(p, prm)["angular_momentum_z"]

@@ -7,8 +7,8 @@ import pytest
 from hydrotools.config import load_config
 from hydrotools.exact import solve_riemann
 from hydrotools.sph.config import SPHRunConfig
-from hydrotools.sph.integrate import compute_forces, courant_step, kdk_step
 from hydrotools.sph.simulation import initial_conditions, scheme_params
+from hydrotools.sph.step import compute_forces, courant_step, kdk_step
 
 
 def run_3d(glass_steps):
@@ -64,10 +64,11 @@ def test_lattice_start_is_the_known_failure():
 def test_glass_cubes_are_relaxed_once_and_reused(glass_cache):
     """The Sod tube's glass cubes come from the cache on a second run: the same positions
     as a fresh relaxation (the relaxation is deterministic), read back bit for bit."""
+    from hydrotools.sph.config import SchemeConfig
     from hydrotools.sph.ics import cached_glass, make_glass
-    from hydrotools.sph.integrate import SPHParams
+    from hydrotools.sph.particles import SPHParams
 
-    unit = SPHParams(dim=3, n_ngb=48.0)
+    unit = SPHParams(dim=3, scheme=SchemeConfig(n_ngb=48.0))
     first = cached_glass(8, unit, steps=5)
     assert len(list(glass_cache.glob("glass_3d_n8_*_s5_seed1.npy"))) == 1
     second = cached_glass(8, unit, steps=5)

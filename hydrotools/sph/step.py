@@ -1,0 +1,271 @@
+"""One step of the SPH engine: densities and forces at the particles' positions (through
+the scheme's face, :mod:`hydrotools.sph.schemes`), the kick-drift-kick leapfrog with global
+Courant steps, and the conserved totals.
+
+One step of length dt (GADGET-2's KDK):
+
+    v_{n+1/2} = v_n + a_n dt/2,           A_{n+1/2} = A_n + (dA/dt)_n dt/2
+    x_{n+1}   = x_n + v_{n+1/2} dt        (wrapped into a periodic box)
+    density and forces at x_{n+1} with the predicted v = v_{n+1/2} + a_n dt/2 and
+    A = A_{n+1/2} + (dA/dt)_n dt/2
+    v_{n+1}   = v_{n+1/2} + a_{n+1} dt/2, A_{n+1} = A_{n+1/2} + (dA/dt)_{n+1} dt/2
+
+(A is the scheme's thermal variable.) The time step is the scheme's: for GADGET-2 the Courant
+condition with the signal velocity (the seed's Delta t_CV), dt = C min_i H_i / v_sig,i,
+v_sig,i = max_j (c_i + c_j - 3 min(w_ij, 0)).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from hydrotools.sph import forces as F
+from hydrotools.sph import schemes
+from hydrotools.sph.density import cell_size_for, compute_density, large_H
+from hydrotools.sph.neighbours import CellGrid
+from hydrotools.sph.particles import Particles, SPHParams, wrap
+from hydrotools.sph.schemes.gadget2.hydro import specific_energy
+
+
+def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
+    """Origin and size of the region the cells cover: the box if periodic, else the
+    particles' bounding box (open boundaries: the gas may expand freely)."""
+    if params.periodic:
+        return params.lo, params.length
+    lo = np.zeros(3)
+    length = np.ones(3)
+    d = params.dim
+    lo[:d] = p.pos[:, :d].min(axis=0)
+    length[:d] = np.maximum(p.pos[:, :d].max(axis=0) - lo[:d], 1e-300) * (1 + 1e-12)
+    return lo, length
+
+
+def cell_grid(p: Particles, params: SPHParams) -> CellGrid:
+    """The cells of the particles' current positions, sized by :func:`cell_size_for`."""
+    lo, length = domain(p, params)
+    return CellGrid(p.pos, params.dim, lo, length, params.periodic, cell_size_for(p.H))
+
+
+def sort_by_cell(p: Particles, params: SPHParams) -> CellGrid:
+    """Store the particles in the order of the cells they lie in (in place) and return those
+    cells (for :func:`compute_forces` at these positions).
+
+    Neighbours are then near each other in memory: on the 64^3 benchmark box a step takes
+    ~2.5x longer with the particles in random order (as a glass leaves them) than sorted.
+    """
+    grid = cell_grid(p, params)
+    p.reorder(grid.order)
+    grid.order = np.arange(p.n)
+    grid.sorted = True
+    return grid
+
+
+def search_radii(grid: CellGrid, H: np.ndarray, H_cut: float) -> np.ndarray:
+    """Per particle, the radius the force loop must search in ``grid``: max(H_i, M_c), M_c the
+    largest H <= H_cut among the cells close enough to the particle's cell c to hold a
+    neighbour j with r_ij < H_j <= H_cut (a max-filter of the per-cell largest H over
+    ceil(H_cut / cell side) cells each way). Where H is uniform this is H_i; a particle next
+    to larger-H gas searches as far as that gas reaches. Pairs with H_j > H_cut come from the
+    coarse grid of :func:`compute_forces`.
+    """
+    from scipy.ndimage import maximum_filter
+
+    hmax = np.empty(grid.cell_start.size - 1)
+    _cell_max(H, H_cut, grid.order, grid.cell_start, hmax)
+    k = np.where(grid.ncell > 1, np.ceil(H_cut / grid.cell_len).astype(np.int64), 0)
+    reach = maximum_filter(
+        hmax.reshape(tuple(grid.ncell)),
+        size=tuple(2 * k + 1),
+        mode="wrap" if grid.periodic else "constant",
+    ).ravel()
+    R = np.empty(H.size)
+    _at_least_reach(H, reach, grid.order, grid.cell_start, R)
+    return R
+
+
+@numba.njit(parallel=True, cache=True)
+def _cell_max(H, H_cut, order, start, out):
+    """out[c] = the largest min(H, H_cut) in cell c (0 in empty cells)."""
+    for c in numba.prange(out.size):
+        m = 0.0
+        for s in range(start[c], start[c + 1]):
+            m = max(m, min(H[order[s]], H_cut))
+        out[c] = m
+
+
+@numba.njit(parallel=True, cache=True)
+def _at_least_reach(H, reach, order, start, R):
+    """R_i = max(H_i, reach[c]) for the particles i of each cell c."""
+    for c in numba.prange(reach.size):
+        for s in range(start[c], start[c + 1]):
+            i = order[s]
+            R[i] = max(H[i], reach[c])
+
+
+def compute_forces(
+    p: Particles,
+    params: SPHParams,
+    vel: np.ndarray | None = None,
+    thermal: np.ndarray | None = None,
+    active: np.ndarray | None = None,
+    grid: CellGrid | None = None,
+) -> None:
+    """Density, smoothing lengths, pressures and forces at the current positions (in place).
+
+    ``vel`` and ``thermal`` are the predicted values to use (default: the particles' own).
+    With ``active`` (indices; individual time steps) only those particles get a new density,
+    H, Balsara factor and force; the others keep theirs (their pressure and sound speed follow
+    ``thermal`` and their stored density) and act as neighbours. ``grid``: the cells of the
+    current positions (:func:`sort_by_cell`), built here when not given; the density and the
+    force loops both search them.
+    """
+    vel = p.vel if vel is None else vel
+    thermal = p.thermal if thermal is None else thermal
+    scheme = schemes.of(params)
+    lo, length = domain(p, params)
+    # decoupled wind particles neither count as neighbours nor feel the gas (their density is
+    # still that of the gas around them)
+    decoupled = p.decoupled()
+    src = p.mass if decoupled is None else np.where(decoupled, 0.0, p.mass)
+    if grid is None:
+        grid = cell_grid(p, params)
+    dens = compute_density(
+        p.pos,
+        vel,
+        p.mass,
+        p.H,
+        params.scheme.n_ngb,
+        params.scheme.kernel_code,
+        grid,
+        source_mass=src,
+        targets=active,
+    )
+    fields = ("rho", "n_ngb", "f_grad", "div_v")
+    if active is None:
+        for name in fields:
+            setattr(p, name, dens[name])
+    else:
+        for name in fields:
+            getattr(p, name)[active] = dens[name][active]
+    p.H = dens["H"]
+    scheme.end_density(p, thermal, dens["curl_v"], active, params)
+    # the max-filter of search_radii covers H up to twice the 99th percentile; the rarer
+    # larger H (a hot bubble) are searched through a coarse grid of their own
+    H_cut = min(float(p.H.max()), 2.0 * large_H(p.H))
+    R_search = search_radii(grid, p.H, H_cut)
+    big = np.nonzero(p.H > H_cut)[0]
+    H_big = float(p.H[big].max()) if big.size else H_cut
+    big_grid = CellGrid(p.pos[big], params.dim, lo, length, params.periodic, H_big)
+    if active is None:
+        p.acc = np.zeros((p.n, 3))
+        p.dthermal = np.zeros(p.n)
+        p.v_sig = np.zeros(p.n)
+    F.force_loop(
+        grid.cells(p.pos),
+        big_grid.cells(p.pos, big[big_grid.order]),
+        R_search,
+        H_big,
+        scheme.Part(vel=vel, mass=src, **{k: getattr(p, k) for k in _PART_FIELDS}),
+        scheme.constants(params),
+        np.arange(p.n) if active is None else np.asarray(active, dtype=np.int64),
+        scheme.Rates(p.acc, p.dthermal, p.v_sig),
+    )
+    if decoupled is not None:
+        p.acc[decoupled] = 0.0
+        p.dthermal[decoupled] = 0.0
+
+
+#: the fields of the scheme's Part the particles hold under the same name
+_PART_FIELDS = ("pos", "H", "rho", "P", "c", "f_grad", "balsara")
+
+
+def courant_step(p: Particles, params: SPHParams) -> float:
+    """Global step: the smallest of the scheme's time steps over the hydrodynamically coupled
+    particles (decoupled winds move ballistically and limit no one's step, as in GADGET)."""
+    dec = p.decoupled()
+    dt = schemes.of(params).time_step(p, params)
+    dt = dt if dec is None else dt[~dec]
+    return float(np.min(dt)) if dt.size else np.inf
+
+
+def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid:
+    """Move every particle by v dt, predict rho and H from the continuity equation
+    (d ln rho/dt = -div v, H ~ rho^(-1/d), the change capped at 20% in H per drift) so the
+    density solve starts near its answer, and keep the particles in cell order; returns the
+    cells (:func:`sort_by_cell`)."""
+    p.pos = p.pos + p.vel * dt
+    wrap(p.pos, params)
+    growth = np.clip(p.div_v * dt, -0.2 * params.dim, 0.2 * params.dim)
+    p.rho = p.rho * np.exp(-growth)
+    p.H = p.H * np.exp(growth / params.dim)
+    return sort_by_cell(p, params)
+
+
+def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
+    """Advance the particles by one kick-drift-kick step of length ``dt`` (in place).
+
+    Requires forces at the current state (:func:`compute_forces`).
+    """
+    half = 0.5 * dt
+    p.vel = p.vel + p.acc * half
+    p.thermal = p.thermal + p.dthermal * half
+    grid = drift(p, params, dt)
+    vel_pred = p.vel + p.acc * half
+    thermal_pred = p.thermal + p.dthermal * half
+    compute_forces(p, params, vel_pred, thermal_pred, grid=grid)
+    p.vel = p.vel + p.acc * half
+    p.thermal = p.thermal + p.dthermal * half
+    p.time += dt
+
+
+def conserved(p: Particles, params: SPHParams) -> dict[str, float]:
+    """Total mass, momentum (3), angular momentum (3, about the box centre), kinetic, thermal
+    and total energy."""
+    entropic = params.scheme.formulation_code == schemes.gadget2.ENTROPY
+    parts = _conserved_parts(
+        p.pos, p.vel, p.mass, p.thermal, p.rho, 0.5 * params.length, params.gamma, entropic
+    )
+    tot = parts.sum(axis=0)  # the chunks in a fixed order: the same sums on any thread count
+    kin, th = float(tot[7]), float(tot[8])
+    return {
+        "mass": float(tot[0]),
+        "momentum_x": float(tot[1]),
+        "momentum_y": float(tot[2]),
+        "momentum_z": float(tot[3]),
+        "angular_momentum_x": float(tot[4]),
+        "angular_momentum_y": float(tot[5]),
+        "angular_momentum_z": float(tot[6]),
+        "kinetic_energy": kin,
+        "thermal_energy": th,
+        "total_energy": kin + th,
+    }
+
+
+#: particles per partial sum of :func:`_conserved_parts`
+_SUM_CHUNK = 4096
+
+
+@numba.njit(parallel=True, cache=True)
+def _conserved_parts(pos, vel, mass, thermal, rho, centre, gamma, entropic):
+    """Partial sums per chunk of ``_SUM_CHUNK`` particles of m, m v (3), m r x v (3, r from
+    ``centre``), m v^2 / 2 and m u (the scheme's ``specific_energy``)."""
+    n = mass.size
+    n_chunks = (n + _SUM_CHUNK - 1) // _SUM_CHUNK
+    out = np.zeros((n_chunks, 9))
+    for c in numba.prange(n_chunks):
+        for i in range(c * _SUM_CHUNK, min(n, (c + 1) * _SUM_CHUNK)):
+            m = mass[i]
+            vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
+            rx, ry, rz = pos[i, 0] - centre[0], pos[i, 1] - centre[1], pos[i, 2] - centre[2]
+            u = specific_energy(thermal[i], rho[i], gamma, entropic)
+            out[c, 0] += m
+            out[c, 1] += m * vx
+            out[c, 2] += m * vy
+            out[c, 3] += m * vz
+            out[c, 4] += m * (ry * vz - rz * vy)
+            out[c, 5] += m * (rz * vx - rx * vz)
+            out[c, 6] += m * (rx * vy - ry * vx)
+            out[c, 7] += 0.5 * m * (vx * vx + vy * vy + vz * vz)
+            out[c, 8] += m * u
+    return out
