@@ -7,10 +7,11 @@ from hydrotools.config import build, load_config
 from hydrotools.errors import ConfigError
 from hydrotools.io.datasets import open_dataset
 from hydrotools.io.snapshots import read_snapshot
-from hydrotools.sph.config import SPHRunConfig
+from hydrotools.sph.config import SchemeConfig, SPHRunConfig
 from hydrotools.sph.diagnostics import compare
+from hydrotools.sph.particles import Particles, SPHParams
 from hydrotools.sph.simulation import run
-from hydrotools.sph.timebins import MAX_BIN, _align
+from hydrotools.sph.timebins import LIMIT, MAX_BIN, TIME_BIN, _align, _limit
 
 
 def _run(tmp_path, config, steps, *extra):
@@ -82,3 +83,37 @@ def test_physics_needs_global_steps():
                 "physics": {"cooling": "direct"},
             },
         )
+
+
+def test_limiter_wakes_exactly_the_neighbours_of_lower_bins():
+    """The two-pass limiter (counts, then private slices) against a direct search: j is woken
+    iff some active i has r_ij < H_i and bins[j] < bins[i] - LIMIT; the active bins are raised
+    to their neighbours' largest bin - LIMIT."""
+    rng = np.random.default_rng(5)
+    n = 600
+    pos = np.zeros((n, 3))
+    pos[:, :2] = rng.random((n, 2))
+    prm = SPHParams(dim=2, box=(1.0, 1.0, 1.0), scheme=SchemeConfig(n_ngb=20.0))
+    p = Particles(
+        pos, np.zeros((n, 3)), np.full(n, 1.0 / n), np.ones(n), np.full(n, 0.0), np.arange(n)
+    )
+    p.H = rng.uniform(0.04, 0.12, n)
+    p.extra[TIME_BIN] = rng.integers(0, 12, n)
+    idx = np.sort(rng.choice(n, 150, replace=False))
+    bins = rng.integers(0, 12, idx.size)
+    all_bins = p.extra[TIME_BIN].copy()
+    all_bins[idx] = bins
+    raised = bins.copy()
+    wake = _limit(p, prm, idx, raised)
+    want_wake = np.zeros(n, dtype=bool)
+    want_bins = bins.copy()
+    for t, i in enumerate(idx):
+        d = pos[i, :2] - pos[:, :2]
+        d -= np.rint(d)
+        near = (d * d).sum(axis=1) < p.H[i] ** 2
+        want_bins[t] = max(bins[t], all_bins[near].max() - LIMIT)
+        want_wake |= near & (all_bins < all_bins[i] - LIMIT)
+    want_wake[idx] = False
+    assert want_wake.sum() > 10  # the case is exercised
+    np.testing.assert_array_equal(wake, want_wake)
+    np.testing.assert_array_equal(raised, want_bins)
