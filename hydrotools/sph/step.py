@@ -166,7 +166,7 @@ def compute_forces(
         big_grid.cells(p.pos, big[big_grid.order]),
         R_search,
         H_big,
-        scheme.Part(vel=vel, mass=src, **{k: getattr(p, k) for k in _PART_FIELDS}),
+        scheme.Part(p.pos, vel, src, p.H, p.rho, p.P, p.c, p.f_grad, p.balsara),
         scheme.constants(params),
         np.arange(p.n) if active is None else np.asarray(active, dtype=np.int64),
         scheme.Rates(p.acc, p.dthermal, p.v_sig),
@@ -174,10 +174,6 @@ def compute_forces(
     if decoupled is not None:
         p.acc[decoupled] = 0.0
         p.dthermal[decoupled] = 0.0
-
-
-#: the fields of the scheme's Part the particles hold under the same name
-_PART_FIELDS = ("pos", "H", "rho", "P", "c", "f_grad", "balsara")
 
 
 def courant_step(p: Particles, params: SPHParams) -> float:
@@ -222,10 +218,9 @@ def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
 def conserved(p: Particles, params: SPHParams) -> dict[str, float]:
     """Total mass, momentum (3), angular momentum (3, about the box centre), kinetic, thermal
     and total energy."""
-    entropic = params.scheme.formulation_code == schemes.gadget2.ENTROPY
-    parts = _conserved_parts(
-        p.pos, p.vel, p.mass, p.thermal, p.rho, 0.5 * params.length, params.gamma, entropic
-    )
+    centre = 0.5 * params.length
+    form = params.scheme.formulation_code
+    parts = _conserved_parts(p.pos, p.vel, p.mass, p.thermal, p.rho, centre, params.gamma, form)
     tot = parts.sum(axis=0)  # the chunks in a fixed order: the same sums on any thread count
     kin, th = float(tot[7]), float(tot[8])
     return {
@@ -247,7 +242,7 @@ _SUM_CHUNK = 4096
 
 
 @numba.njit(parallel=True, cache=True)
-def _conserved_parts(pos, vel, mass, thermal, rho, centre, gamma, entropic):
+def _conserved_parts(pos, vel, mass, thermal, rho, centre, gamma, formulation):
     """Partial sums per chunk of ``_SUM_CHUNK`` particles of m, m v (3), m r x v (3, r from
     ``centre``), m v^2 / 2 and m u (the scheme's ``specific_energy``)."""
     n = mass.size
@@ -258,7 +253,7 @@ def _conserved_parts(pos, vel, mass, thermal, rho, centre, gamma, entropic):
             m = mass[i]
             vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
             rx, ry, rz = pos[i, 0] - centre[0], pos[i, 1] - centre[1], pos[i, 2] - centre[2]
-            u = specific_energy(thermal[i], rho[i], gamma, entropic)
+            u = specific_energy(thermal[i], rho[i], gamma, formulation)
             out[c, 0] += m
             out[c, 1] += m * vx
             out[c, 2] += m * vy

@@ -149,10 +149,10 @@ def sound_speed(P: np.ndarray, rho: np.ndarray, params: SPHParams) -> np.ndarray
 
 
 @numba.njit(inline="always", cache=True, nogil=True)
-def specific_energy(thermal, rho, gamma, entropic):
+def specific_energy(thermal, rho, gamma, formulation):
     """u of one particle (numba): thermal rho^(gamma-1) / (gamma-1) for the entropy, else
     the thermal variable itself."""
-    return thermal * rho ** (gamma - 1.0) / (gamma - 1.0) if entropic else thermal
+    return thermal * rho ** (gamma - 1.0) / (gamma - 1.0) if formulation == ENTROPY else thermal
 
 
 # -- per-particle hooks -----------------------------------------------------------------------
