@@ -20,7 +20,7 @@ import numpy as np
 
 from hydrotools.config import load_config
 from hydrotools.grid.config import GridRunConfig
-from hydrotools.grid.problems import initial_state, mesh_from_config, scheme_from_config
+from hydrotools.grid.problems import initial_state, mesh_from_config
 from hydrotools.grid.solver import step, time_step
 
 CASES = {
@@ -29,15 +29,15 @@ CASES = {
         "dim=2",
         "cells=[512,512]",
         "box=[1,1]",
-        "boundaries=[periodic,periodic]",
-        "gamma=1.6666666666666667",
+        "scheme.boundaries=[periodic,periodic]",
+        "scheme.gamma=1.6666666666666667",
     ],
     "3-D 64^3": [
         "problem=advection",
         "dim=3",
         "cells=[64,64,64]",
         "box=[1,1,1]",
-        "boundaries=[periodic,periodic,periodic]",
+        "scheme.boundaries=[periodic,periodic,periodic]",
     ],
 }
 TARGET = 2.0e6
@@ -46,9 +46,11 @@ TARGET = 2.0e6
 def zone_updates_per_second(overrides: list[str], threads: int, steps: int, repeat: int) -> float:
     """Best zone-updates per second of ``steps`` PLM + HLLC steps on ``threads`` threads."""
     cfg = load_config(
-        GridRunConfig, None, [*overrides, "reconstruction=plm_mc", "flux=hllc", "cfl=0.8"]
+        GridRunConfig,
+        None,
+        [*overrides, "scheme.reconstruction=plm_mc", "scheme.flux=hllc", "scheme.cfl=0.8"],
     )
-    scheme = scheme_from_config(cfg)
+    scheme = cfg.scheme
     mesh = mesh_from_config(cfg, scheme)
     U = initial_state(cfg, mesh)
     numba.set_num_threads(threads)

@@ -25,13 +25,13 @@ CONFIGS = Path(__file__).resolve().parent.parent / "configs" / "grid"
 
 def l1_rho(k: int, reconstruction: str, flux: str, cells: int | None = None) -> tuple[float, int]:
     """L1(rho) of Toro test ``k`` and the number of floor/fallback events."""
-    extra = [f"reconstruction={reconstruction}", f"flux={flux}"]
+    extra = [f"scheme.reconstruction={reconstruction}", f"scheme.flux={flux}"]
     if cells is not None:
         extra.append(f"cells=[{cells}]")
     cfg = load_config(GridRunConfig, CONFIGS / f"toro{k}.yaml", extra)
     r = run(cfg)
     x = r.mesh.centres(0)
-    rho_e, _, _ = solve_riemann(cfg.riemann.left, cfg.riemann.right, cfg.gamma).sample(
+    rho_e, _, _ = solve_riemann(cfg.riemann.left, cfg.riemann.right, cfg.scheme.gamma).sample(
         (x - cfg.riemann.x0) / r.time
     )
     events = sum(r.counters.as_dict().values())

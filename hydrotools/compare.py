@@ -53,7 +53,13 @@ def sod_grid(cells: int = 200) -> dict[str, Any]:
     cfg = load_config(
         GridRunConfig,
         None,
-        ["problem=riemann", f"cells=[{cells}]", f"gamma={GAMMA!r}", "t_end=0.2", "n_outputs=1"],
+        [
+            "problem=riemann",
+            f"cells=[{cells}]",
+            f"scheme.gamma={GAMMA!r}",
+            "t_end=0.2",
+            "n_outputs=1",
+        ],
     )
     start = time.perf_counter()
     r = grid_run(cfg)
@@ -64,7 +70,7 @@ def sod_grid(cells: int = 200) -> dict[str, Any]:
     dV = np.full_like(x, r.mesh.dx[0])
     return {
         "method": "grid",
-        "resolution": f"{cells} cells, {cfg.reconstruction} + {cfg.flux}",
+        "resolution": f"{cells} cells, {cfg.scheme.reconstruction} + {cfg.scheme.flux}",
         "elements": cells,
         "seconds": seconds,
         "steps": r.steps,
@@ -104,7 +110,7 @@ def sod_sph(resolution: int = 400) -> dict[str, Any]:
             "problem=sod",
             "dim=1",
             f"resolution={resolution}",
-            f"gamma={GAMMA!r}",
+            f"scheme.gamma={GAMMA!r}",
             "t_end=0.2",
             "n_snapshots=1",
             "scheme.n_ngb=5",
@@ -143,8 +149,8 @@ def kh_grid(cells: int = 128, t_end: float = 1.2) -> dict[str, Any]:
             "dim=2",
             f"cells=[{cells},{cells}]",
             "box=[1,1]",
-            "boundaries=[periodic,periodic]",
-            f"gamma={GAMMA!r}",
+            "scheme.boundaries=[periodic,periodic]",
+            f"scheme.gamma={GAMMA!r}",
             f"t_end={t_end}",
             "n_outputs=1",
         ],
@@ -156,7 +162,7 @@ def kh_grid(cells: int = 128, t_end: float = 1.2) -> dict[str, Any]:
     M = r.diagnostics["kh_amplitude"].values
     return {
         "method": "grid",
-        "resolution": f"{cells}^2 cells, {cfg.reconstruction} + {cfg.flux}",
+        "resolution": f"{cells}^2 cells, {cfg.scheme.reconstruction} + {cfg.scheme.flux}",
         "elements": cells * cells,
         "seconds": seconds,
         "steps": r.steps,
@@ -175,7 +181,7 @@ def kh_sph(resolution: int = 64, t_end: float = 1.2, every: float = 0.05) -> dic
             "problem=kh",
             "dim=2",
             f"resolution={resolution}",
-            f"gamma={GAMMA!r}",
+            f"scheme.gamma={GAMMA!r}",
             f"t_end={t_end}",
             f"n_snapshots={n_snap}",
             "scheme.n_ngb=20",

@@ -6,6 +6,11 @@ those declarations and raises :class:`~hydrotools.errors.ConfigError` naming the
 for an unknown key, a value of the wrong type, a value with incompatible units, or a value that
 fails its check (NaN, negative, ...).
 
+A section that is also a model (``SH03Params``, ``Katz96SF``, the grid's ``Scheme``, ``Gas``)
+calls :func:`check_fields` in its ``__post_init__`` so that the same declared checks hold
+when code builds it directly; cross-field checks follow there, raising ``ConfigError`` with
+the key they concern.
+
 A physical quantity may be written as a bare number, which takes the unit documented for its
 key, or as a string parsed by :mod:`astropy.units` (``"2.1 Gyr"``, ``"1e8 K"``,
 ``"0.1 cm^-3"``), which is converted to that unit.
@@ -31,14 +36,19 @@ Check = Callable[[Any], str | None]
 
 
 # -- checks: return None when fine, else the reason -------------------------------------------
+def finite(x: float) -> str | None:
+    """Check that a number is finite (not NaN or infinite)."""
+    return None if math.isfinite(x) else f"must be finite, got {x!r}"
+
+
 def positive(x: float) -> str | None:
-    """Check that a number is > 0."""
-    return None if x > 0 else f"must be > 0, got {x!r}"
+    """Check that a number is finite and > 0."""
+    return finite(x) or (None if x > 0 else f"must be > 0, got {x!r}")
 
 
 def non_negative(x: float) -> str | None:
-    """Check that a number is >= 0."""
-    return None if x >= 0 else f"must be >= 0, got {x!r}"
+    """Check that a number is finite and >= 0."""
+    return finite(x) or (None if x >= 0 else f"must be >= 0, got {x!r}")
 
 
 def unit_interval(x: float) -> str | None:
@@ -49,6 +59,11 @@ def unit_interval(x: float) -> str | None:
 def open_unit_interval(x: float) -> str | None:
     """Check that a number lies in (0, 1)."""
     return None if 0.0 < x < 1.0 else f"must lie in (0, 1), got {x!r}"
+
+
+def fraction(x: float) -> str | None:
+    """Check that a number lies in (0, 1]."""
+    return None if 0.0 < x <= 1.0 else f"must lie in (0, 1], got {x!r}"
 
 
 def one_of(*choices: str) -> Check:
@@ -92,6 +107,40 @@ def param(
 def section(cls: type[T]) -> Any:
     """Declare a nested config section whose defaults are ``cls()``."""
     return dataclasses.field(default_factory=cls, metadata={"unit": None, "doc": "", "checks": ()})
+
+
+def _check(f: dataclasses.Field, value: Any, path: str) -> None:
+    """Run the checks declared on field ``f`` on ``value`` (each item of a tuple)."""
+    for check in f.metadata.get("checks", ()):
+        items = enumerate(value) if isinstance(value, tuple) else [(None, value)]
+        for i, item in items:
+            why = check(item)
+            if why:
+                raise ConfigError(path if i is None else f"{path}[{i}]", why)
+
+
+def check_fields(obj: Any) -> None:
+    """Run the declared checks of every field of the config dataclass instance ``obj``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the first field whose value fails its check.
+    """
+    for f in dataclasses.fields(obj):
+        _check(f, getattr(obj, f.name), f.name)
+
+
+def check_value(cls: type, name: str, value: Any) -> None:
+    """Check ``value`` against the declaration of field ``name`` of config class ``cls``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name``, with the reason a config entry of that value would give.
+    """
+    (f,) = [f for f in dataclasses.fields(cls) if f.name == name]
+    _check(f, value, name)
 
 
 # -- conversion ---------------------------------------------------------------------------------
@@ -193,12 +242,7 @@ def build(cls: type[T], data: Mapping[str, Any], path: str = "") -> T:
             value = build(hints[name], {}, p)
         else:
             continue
-        for check in f.metadata.get("checks", ()):
-            items = enumerate(value) if isinstance(value, tuple) else [(None, value)]
-            for i, item in items:
-                why = check(item)
-                if why:
-                    raise ConfigError(p if i is None else f"{p}[{i}]", why)
+        _check(f, value, p)
         kwargs[name] = value
     try:
         return cls(**kwargs)

@@ -67,7 +67,7 @@ def test_table_then_plot(tmp_path):
     assert ds["net_cooling"].dims == ("redshift", "n_H", "T")
     assert list(ds["redshift"].values) == [0.0, 3.0]
     assert ds.attrs["uv_background_name"] == "katz96"
-    assert json.loads(ds.attrs["parameters"])["uvb"] == "katz96"
+    assert json.loads(ds.attrs["parameters"])["gas"]["uvb"] == "katz96"
     png = tmp_path / "curve.png"
     r = run("cooling", "plot", out, "--nH", "1e-4", "--nH", "1", "-o", png)
     assert r.exit_code == 0, r.output
@@ -234,13 +234,14 @@ def test_sfr_commands_and_plots(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--set", "beta=1.5"], "beta: must lie in (0, 1)"),
-        (["--set", "T_cold=1e9 K"], "T_cold: must be below T_SN"),
-        (["--set", "t0_star=-2 Gyr"], "t0_star: must be > 0"),
-        (["--set", "t0_star=2 km"], "do not convert to yr"),
+        (["--set", "sh03.beta=1.5"], "sh03.beta: must lie in (0, 1)"),
+        (["--set", "sh03.T_cold=1e9 K"], "sh03.T_cold: must be below T_SN"),
+        (["--set", "sh03.t0_star=-2 Gyr"], "sh03.t0_star: must be > 0"),
+        (["--set", "sh03.t0_star=2 km"], "do not convert to yr"),
         (["--set", "eos.nH_min=nan"], "eos.nH_min: must be finite"),
-        (["--set", "wind_chi=2"], "wind_chi: must lie in (0, 1)"),
-        (["--set", "uvb=nope"], "unknown UV background"),
+        (["--set", "sh03.wind_chi=2"], "sh03.wind_chi: must lie in (0, 1]"),
+        (["--set", "gas.uvb=nope"], "unknown UV background"),
+        (["--set", "gas.hydrogen_fraction=1"], "gas.hydrogen_fraction: must lie in (0, 1)"),
     ],
 )
 def test_sfr_bad_input_exits_2_and_writes_nothing(tmp_path, args, message):

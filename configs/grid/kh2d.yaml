@@ -7,13 +7,14 @@ problem: kh
 dim: 2
 cells: [128, 128]
 box: [1.0, 1.0]
-boundaries: [periodic, periodic]
-gamma: 1.6666666666666667
-reconstruction: plm_mc
-flux: hllc
-integrator: muscl_hancock
-splitting: strang          # strang | unsplit
-cfl: 0.8
+scheme:
+  boundaries: [periodic, periodic]
+  gamma: 1.6666666666666667
+  reconstruction: plm_mc
+  flux: hllc
+  integrator: muscl_hancock
+  splitting: strang          # strang | unsplit
+  cfl: 0.8
 t_end: 2.0
 n_outputs: 20
 kh:

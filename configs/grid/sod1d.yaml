@@ -5,12 +5,13 @@ problem: riemann
 dim: 1
 cells: [200]
 box: [1.0]
-boundaries: [outflow]
-gamma: 1.6666666666666667
-reconstruction: plm_mc     # constant | plm_mc | minmod | vanleer | ppm
-flux: hllc                 # exact | hllc | hlle
-integrator: muscl_hancock  # muscl_hancock | euler
-cfl: 0.8
+scheme:
+  boundaries: [outflow]
+  gamma: 1.6666666666666667
+  reconstruction: plm_mc     # constant | plm_mc | minmod | vanleer | ppm
+  flux: hllc                 # exact | hllc | hlle
+  integrator: muscl_hancock  # muscl_hancock | euler
+  cfl: 0.8
 t_end: 0.2
 n_outputs: 4
 riemann:

@@ -5,12 +5,13 @@ problem: riemann
 dim: 1
 cells: [100]               # Toro's figures use 100 cells
 box: [1.0]
-boundaries: [outflow]
-gamma: 1.4
-reconstruction: plm_mc
-flux: hllc
-integrator: muscl_hancock
-cfl: 0.9
+scheme:
+  boundaries: [outflow]
+  gamma: 1.4
+  reconstruction: plm_mc
+  flux: hllc
+  integrator: muscl_hancock
+  cfl: 0.9
 t_end: 0.012
 n_outputs: 1
 riemann:

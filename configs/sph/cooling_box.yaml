@@ -13,4 +13,5 @@ n_snapshots: 2
 physics:
   cooling: direct
   cooling_time_step: 0.01   # steps of at most 1% of the cooling time, as cooling evolve takes
-  uvb: none
+  gas:                      # X, UV background and redshift (the `gas:` of cooling.yaml)
+    uvb: none

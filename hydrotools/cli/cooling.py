@@ -17,7 +17,7 @@ from hydrotools.cli.common import (
 )
 from hydrotools.config import describe, parse_quantity
 from hydrotools.constants import YEAR
-from hydrotools.cooling import CoolingModel, uvb_from_name
+from hydrotools.cooling import uvb_from_name
 from hydrotools.cooling.config import CoolingConfig
 from hydrotools.cooling.parcel import evolve_parcel
 from hydrotools.cooling.tables import build_table, log_grid
@@ -29,12 +29,6 @@ UVB_HELP = "UV background: none, katz96, treecool (GADGET-4's table, shipped) or
 @click.group()
 def cooling() -> None:
     """Primordial H+He cooling from the Katz, Weinberg & Hernquist (1996) rates."""
-
-
-def _model(cfg: CoolingConfig, redshift: float) -> CoolingModel:
-    return CoolingModel(
-        cfg.hydrogen_fraction, uvb_from_name(cfg.uvb), redshift, cfg.rate_table_step_dex
-    )
 
 
 @cooling.command("table")
@@ -51,7 +45,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
     """Build an equilibrium cooling table over (redshift, n_H, T) and write it as netCDF."""
     extra = []
     if uvb is not None:
-        extra.append(f"uvb={uvb}")
+        extra.append(f"gas.uvb={uvb}")
     if redshifts:
         extra.append(f"table.redshifts=[{', '.join(redshifts)}]")
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
@@ -59,11 +53,11 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
     g = cfg.table.grid
     nH = log_grid(g.nH_min, g.nH_max, g.nH_step_dex, "n_H", "cm^-3")
     T = log_grid(g.T_min, g.T_max, g.T_step_dex, "T", "K")
-    uv = uvb_from_name(cfg.uvb)
+    uv = uvb_from_name(cfg.gas.uvb)
     total = len(cfg.table.redshifts) * nH.size * T.size
     with click.progressbar(length=total, label="cooling table", file=sys.stderr) as bar:
         ds = build_table(
-            cfg.hydrogen_fraction,
+            cfg.gas.hydrogen_fraction,
             uv,
             cfg.table.redshifts,
             nH,
@@ -81,17 +75,21 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
 @click.option(
     "--nH", "nH", required=True, help='Hydrogen density [cm^-3], e.g. 0.1 or "0.1 cm^-3".'
 )
-@click.option("--redshift", default="0", show_default=True, help="Redshift.")
+@click.option("--redshift", default=None, help="Redshift; sets gas.redshift (default 0).")
 @click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
     """Print the equilibrium abundances and every cooling/heating channel at one (n_H, T)."""
-    extra = [f"uvb={uvb}"] if uvb is not None else []
+    extra = [
+        f"gas.{key}={value}"
+        for key, value in (("uvb", uvb), ("redshift", redshift))
+        if value is not None
+    ]
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
     T_K = parse_quantity(T, "K", "--T")
     nH_cc = parse_quantity(nH, "cm^-3", "--nH")
-    z = parse_quantity(redshift, None, "--redshift")
-    model = _model(cfg, z)
+    model = cfg.model()
+    z = model.redshift
     res = model.channels(nH_cc, T_K)
     t_cool = float(model.cooling_time(nH_cc, T_K))
     u = float(model.internal_energy(nH_cc, T_K))
@@ -131,7 +129,7 @@ def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
 @click.option("--nH", "nH", default=None, help="Hydrogen density [cm^-3]; sets evolve.nH.")
 @click.option("--T0", "T0", default=None, help="Initial temperature [K]; sets evolve.T0.")
 @click.option("--t-end", "t_end", default=None, help='End time, e.g. "1e9 yr" or 1e9yr [yr].')
-@click.option("--redshift", default=None, help="Redshift; sets evolve.redshift.")
+@click.option("--redshift", default=None, help="Redshift; sets gas.redshift.")
 @click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
 @click.option(
     "--plot",
@@ -145,17 +143,20 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
     """Cool a parcel at fixed density (implicit backward Euler) and write T(t), u(t)."""
     extra = [
         f"evolve.{key}={value}"
-        for key, value in (("nH", nH), ("T0", T0), ("t_end", t_end), ("redshift", redshift))
+        for key, value in (("nH", nH), ("T0", T0), ("t_end", t_end))
         if value is not None
     ]
-    if uvb is not None:
-        extra.append(f"uvb={uvb}")
+    extra += [
+        f"gas.{key}={value}"
+        for key, value in (("uvb", uvb), ("redshift", redshift))
+        if value is not None
+    ]
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
     check_output(output, force)
     if plot_path is not None:
         check_output(plot_path, force)
     ev = cfg.evolve
-    model = _model(cfg, ev.redshift)
+    model = cfg.model()
     ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
     click.echo(

@@ -506,8 +506,8 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
     time_unit = snap.units["UnitLength_in_cm"] / snap.units["UnitVelocity_in_cm_per_s"]
     hubble = float(p.get("HubbleParam", 1.0)) or 1.0
     t0 = float(p["MaxSfrTimescale"]) * time_unit / hubble / YEAR
-    out = [f"t0_star={t0!r}"]
-    out += [f"{ours}={float(p[key])!r}" for key, ours in GADGET_SH03.items()]
+    out = [f"sh03.t0_star={t0!r}"]
+    out += [f"sh03.{ours}={float(p[key])!r}" for key, ours in GADGET_SH03.items()]
     return out
 
 
@@ -540,7 +540,7 @@ def sfr_cmd(
     hot phase's cooling). A snapshot's own StarFormationRate is carried along and compared.
     """
     from hydrotools.post.physics import sfr_per_particle
-    from hydrotools.sfr.config import SFRConfig, build_model
+    from hydrotools.sfr.config import SFRConfig
 
     check_output(output, force)
     if into_copy is not None:
@@ -548,7 +548,7 @@ def sfr_cmd(
     snap = _open(snapshot, units_text)
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
-    model = build_model(cfg)
+    model = cfg.model()
     gas = snap.particles(0, ["ParticleIDs", "Density", "Masses"])
     if "StarFormationRate" in snap.fields(0):
         gas = snap.particles(0, ["ParticleIDs", "Density", "Masses", "StarFormationRate"])

@@ -11,7 +11,7 @@ from hydrotools.cli.common import command_line, config_options, load, output_opt
 from hydrotools.config import describe
 from hydrotools.errors import InputError
 from hydrotools.io import check_output, open_dataset, write_dataset
-from hydrotools.sfr.config import SFRConfig, build_model
+from hydrotools.sfr.config import SFRConfig
 from hydrotools.sfr.kennicutt import kennicutt_relation
 from hydrotools.sfr.multiphase import evolve_multiphase
 from hydrotools.sfr.sh03 import effective_eos_dataset
@@ -25,7 +25,7 @@ def sfr() -> None:
 
 def _setup(config_path, overrides, extra=()):
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
-    return cfg, build_model(cfg)
+    return cfg, cfg.model()
 
 
 @sfr.command("eos")
@@ -37,11 +37,11 @@ def eos_cmd(config_path, overrides, output, force):
     check_output(output, force)
     nH = np.logspace(np.log10(cfg.eos.nH_min), np.log10(cfg.eos.nH_max), cfg.eos.n_points)
     ds = effective_eos_dataset(model, nH)
-    ds.attrs["wind_speed_km_s"] = wind_speed(model.params, cfg.wind_eta, cfg.wind_chi) / 1e5
+    ds.attrs["wind_speed_km_s"] = wind_speed(model) / 1e5
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
     click.echo(
         f"wrote {output}: rho_th = {model.rho_th:.4e} g cm^-3 (n_H = {model.nH_th:.4g} cm^-3), "
-        f"x_th = {model.params.x_th:.4f}"
+        f"x_th = {model.x_th:.4f}"
     )
 
 

@@ -4,14 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from hydrotools.config import (
-    ConfigError,
-    non_negative,
-    open_unit_interval,
-    param,
-    positive,
-    section,
-)
+from hydrotools.config import ConfigError, non_negative, param, positive, section
+from hydrotools.cooling.model import CoolingModel, Gas
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,7 +55,6 @@ class EvolveConfig:
     nH: float = param(0.1, unit="cm^-3", doc="hydrogen density", check=positive)
     T0: float = param(1e6, unit="K", doc="initial temperature", check=positive)
     t_end: float = param(1e9, unit="yr", doc="end time", check=positive)
-    redshift: float = param(0.0, doc="redshift (UV background, Compton)", check=non_negative)
     step_fraction: float = param(
         0.01, doc="largest step as a fraction of the cooling time", check=positive
     )
@@ -74,14 +67,19 @@ class EvolveConfig:
 
 @dataclasses.dataclass(frozen=True)
 class CoolingConfig:
-    """Everything the ``hydrotools cooling`` commands read; defaults are Katz96's."""
+    """Everything the ``hydrotools cooling`` commands read; defaults are Katz96's.
 
-    hydrogen_fraction: float = param(0.76, doc="hydrogen mass fraction X", check=open_unit_interval)
-    uvb: str = param(
-        "none", doc="UV background: none, katz96, treecool (the packaged table) or a file path"
-    )
+    ``gas.redshift`` is the redshift of ``cooling rate`` and ``cooling evolve``; a table is
+    built at each of ``table.redshifts``.
+    """
+
+    gas: Gas = section(Gas)
     rate_table_step_dex: float = param(
         1e-3, doc="spacing of the interpolated Katz96 rate table [dex]", check=positive
     )
     table: TableConfig = section(TableConfig)
     evolve: EvolveConfig = section(EvolveConfig)
+
+    def model(self) -> CoolingModel:
+        """The cooling model at ``gas.redshift`` on the configured rate table."""
+        return self.gas.cooling(self.rate_table_step_dex)

@@ -52,6 +52,7 @@ from hydrotools.cooling.rates import (
     C_REC_HEIII,
     C_REC_HII,
 )
+from hydrotools.cooling.roots import regula_falsi
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 
@@ -230,49 +231,40 @@ def temperature_from_u_with(nH, u, x_guess, table, params, lookup):
         return T_min, 0.0, 1
     if U / (2.0 + 3.0 * y) > T_max * (1.0 + 1e-12):
         return T_max, 0.0, 2
-    lnU = np.log(U)
-    _, xa, _ = _xe_state(nH, np.exp(a), x_guess, table, params, lookup)
-    fa = a + np.log(1.0 + y + xa) - lnU
+    args = (nH, np.log(U), y, table, params, lookup)
+    fa, xa, _ = _residual_lnT(a, x_guess, args)
     if fa >= 0.0:
         if fa > 1e-12:
             return T_min, xa, 1
         return np.exp(a), xa, 0
-    _, xb, _ = _xe_state(nH, np.exp(b), xa, table, params, lookup)
-    fb = b + np.log(1.0 + y + xb) - lnU
+    fb, xb, _ = _residual_lnT(b, xa, args)
     if fb <= 0.0:
         if fb < -1e-12:
             return T_max, xb, 2
         return np.exp(b), xb, 0
-    xe = xb
-    # regula falsi (Anderson-Bjorck): b is the newest iterate, [a, b] always brackets the root
-    for _ in range(MAX_ITER_T):
-        c = (a * fb - b * fa) / (fb - fa)
-        _, xc, it = _xe_state(nH, np.exp(c), xe, table, params, lookup)
-        if it < 0:
-            return np.exp(c), xc, -1
-        xe = xc
-        fc = c + np.log(1.0 + y + xe) - lnU
-        if abs(fc) <= 0.1 * T_RTOL:  # dG/dlnT >= 1: a residual this small pins ln T as well
-            return np.exp(c), xe, 0
-        if (fc > 0.0) != (fb > 0.0):
-            a, fa = b, fb
-        else:  # Anderson-Bjorck: scale the retained end by 1 - f_c / f_b (0.5 if that is <= 0)
-            m = 1.0 - fc / fb
-            fa *= m if m > 0.0 else 0.5
-        b, fb = c, fc
-        if abs(b - a) <= T_RTOL:
-            return np.exp(c), xe, 0
-    return np.exp(b), xe, -1
+    # dG/dlnT >= 1: a residual below 0.1 T_RTOL pins ln T as well
+    lnT, xe, status = regula_falsi(
+        _residual_lnT, args, a, fa, b, fb, xb, 0.1 * T_RTOL, T_RTOL, MAX_ITER_T
+    )
+    return np.exp(lnT), xe, status
+
+
+@numba.njit(inline="always", **_JIT)
+def _residual_lnT(lnT, x_guess, args):
+    """G(ln T) = ln T + ln(1 + y + x_e(T)) - ln U (zero at the temperature of u), with x_e
+    and the equilibrium's iteration count; ``args = (nH, ln U, y, table, params, lookup)``."""
+    nH, lnU, y, table, params, lookup = args
+    xe, it = _xe_state(nH, np.exp(lnT), x_guess, table, params, lookup)
+    return lnT + np.log(1.0 + y + xe) - lnU, xe, it
 
 
 @numba.njit(inline="always", **_JIT)
 def _xe_state(nH, T, x_guess, table, params, lookup):
-    """(0, x_e, n_iter): the equilibrium electron fraction alone (no cooling channels)."""
+    """(x_e, n_iter): the equilibrium electron fraction alone (no cooling channels)."""
     if lookup.size == 0:
         r = solve_equilibrium(nH, T, x_guess, table, params)
-        return 0.0, r[5], r[6]
-    _, xe = lookup_state(nH, T, lookup)
-    return 0.0, xe, 0
+        return r[5], r[6]
+    return lookup_state(nH, T, lookup)[1], 0
 
 
 @numba.njit(parallel=True, **_JIT)

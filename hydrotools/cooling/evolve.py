@@ -33,6 +33,7 @@ from hydrotools.cooling.cooling import (
     u_of,
 )
 from hydrotools.cooling.equilibrium import P_X
+from hydrotools.cooling.roots import regula_falsi
 
 _JIT = {"cache": True, "nogil": True}
 _BRACKET = 1.1
@@ -41,9 +42,26 @@ MAX_ITER = 200
 
 
 @numba.njit(inline="always", **_JIT)
-def _g(T, nH, rho, u_old, dt, xe, table, params, lookup):
+def _residual(T, xe, args):
+    """g(T) = u(T) - u_old + dt Lambda_net(T) / rho, with x_e and the equilibrium's iteration
+    count; ``args = (nH, rho, u_old, dt, table, params, lookup)``."""
+    nH, rho, u_old, dt, table, params, lookup = args
     net, xe_new, it = net_cooling_state(nH, T, xe, table, params, lookup)
     return u_of(T, xe_new, params) - u_old + dt * net / rho, xe_new, it
+
+
+@numba.njit(inline="always", **_JIT)
+def _residual_lnT(lnT, xe, args):
+    """:func:`_residual` at T = exp(lnT), the variable the root is bracketed and found in."""
+    return _residual(np.exp(lnT), xe, args)
+
+
+@numba.njit(error_model="numpy", **_JIT)
+def cooling_time(u, rho, net):
+    """Cooling time u rho / |Lambda_net| [s] of gas with specific energy ``u`` [erg g^-1],
+    density ``rho`` [g cm^-3] and net rate ``net`` [erg s^-1 cm^-3]; inf where net = 0.
+    Scalars or arrays (broadcast)."""
+    return u * rho / np.abs(net)
 
 
 @numba.njit(**_JIT)
@@ -86,7 +104,8 @@ def cool_isochoric_with(u_old, rho, dt, table, params, lookup):
     if st != 0:  # u_old off the table: start from the clamped end of it
         _, xe, _ = net_cooling_state(nH, T0, xe, table, params, lookup)
         u_old = u_of(T0, xe, params)
-    fa, xe, _ = _g(T0, nH, rho, u_old, dt, xe, table, params, lookup)
+    args = (nH, rho, u_old, dt, table, params, lookup)
+    fa, xe, _ = _residual(T0, xe, args)
     if fa == 0.0 or dt == 0.0:
         return u_old, T0, 0
     # bracket: walk from T0 in the direction of the net rate until g changes sign
@@ -98,7 +117,7 @@ def cool_isochoric_with(u_old, rho, dt, table, params, lookup):
         b = a + step
         if (b <= end) if down else (b >= end):
             b = end
-        fb, xe, it = _g(np.exp(b), nH, rho, u_old, dt, xe, table, params, lookup)
+        fb, xe, it = _residual_lnT(b, xe, args)
         if it < 0:
             return u_old, np.exp(b), -1
         if (fb <= 0.0) if down else (fb >= 0.0):
@@ -108,26 +127,13 @@ def cool_isochoric_with(u_old, rho, dt, table, params, lookup):
         a, fa = b, fb
     if fb == 0.0:
         return u_of(np.exp(b), xe, params), np.exp(b), 0
-    # regula falsi (Anderson-Bjorck): b is the newest iterate, [a, b] always brackets the root
-    for _ in range(MAX_ITER):
-        c = (a * fb - b * fa) / (fb - fa)
-        fc, xe, it = _g(np.exp(c), nH, rho, u_old, dt, xe, table, params, lookup)
-        if it < 0:
-            return u_old, np.exp(c), -1
-        if abs(fc) <= 1e-15 * u_old:  # g is known to rounding only: stop at its noise level
-            b = c
-            break
-        if (fc > 0.0) != (fb > 0.0):
-            a, fa = b, fb
-        else:  # Anderson-Bjorck: scale the retained end by 1 - f_c / f_b (0.5 if that is <= 0)
-            m = 1.0 - fc / fb
-            fa *= m if m > 0.0 else 0.5
-        b, fb = c, fc
-        if abs(b - a) <= T_RTOL:
-            break
-    else:
-        return u_old, np.exp(b), -1
-    T = np.exp(b)
+    # g is known to rounding only: stop at its noise level, 1e-15 u_old
+    lnT, xe, status = regula_falsi(
+        _residual_lnT, args, a, fa, b, fb, xe, 1e-15 * u_old, T_RTOL, MAX_ITER
+    )
+    if status < 0:
+        return u_old, np.exp(lnT), -1
+    T = np.exp(lnT)
     return u_of(T, xe, params), T, 0
 
 
@@ -146,7 +152,7 @@ def cool_parcel(u0, rho, t_out, step_fraction, max_steps, dlnT_record, table, pa
     """Integrate a parcel at fixed density through the times ``t_out`` [s] (increasing, > 0).
 
     Each backward-Euler step is at most ``step_fraction`` times the current cooling time
-    u rho / |Lambda_net| and never passes the next output time. The state is recorded at
+    (:func:`cooling_time`) and never passes the next output time. The state is recorded at
     t = 0, at every ``t_out`` and, in between, whenever ln T has moved by more than
     ``dlnT_record`` since the last record (so a sudden drop is sampled however the output times
     fall). ``rec`` (shape (capacity, 3): t [s], u [erg g^-1], T [K]) receives the records;
@@ -170,9 +176,8 @@ def cool_parcel(u0, rho, t_out, step_fraction, max_steps, dlnT_record, table, pa
     for k in range(t_out.size):
         while t < t_out[k]:
             net, xe, _ = net_cooling_state(nH, T, xe, table, params, NO_LOOKUP)
-            dt = t_out[k] - t
-            if net != 0.0:
-                dt = min(dt, step_fraction * u * rho / abs(net))
+            # the time to radiate step_fraction u
+            dt = min(t_out[k] - t, cooling_time(step_fraction * u, rho, net))
             u, T, st = cool_isochoric(u, rho, dt, table, params)
             if st < 0:
                 return n, -1

@@ -1,19 +1,27 @@
-"""The user-facing cooling model: Katz96 rates + a UV background at one redshift."""
+"""The user-facing cooling model: Katz96 rates + a UV background at one redshift, and the
+:class:`Gas` config section (X, UV background, redshift) that cooling, sfr and SPH runs share."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
 
+from hydrotools.config import (
+    check_fields,
+    check_value,
+    finite,
+    non_negative,
+    open_unit_interval,
+    param,
+)
 from hydrotools.constants import M_PROTON, T_CMB0
 from hydrotools.cooling import cooling as _cool
 from hydrotools.cooling import equilibrium as _eq
 from hydrotools.cooling import evolve as _ev
 from hydrotools.cooling.rates import build_rate_table
-from hydrotools.cooling.uvb import NoUVB, UVBackground
+from hydrotools.cooling.uvb import NoUVB, UVBackground, uvb_from_name
 from hydrotools.errors import ConvergenceError, InputError
 from hydrotools.units import flat_broadcast, positive_finite, to_cgs
 
@@ -33,7 +41,8 @@ class CoolingModel:
     Parameters
     ----------
     hydrogen_fraction : float
-        Hydrogen mass fraction X (0 < X <= 1); y = n_He/n_H = (1 - X)/(4X).
+        Hydrogen mass fraction X, in (0, 1) (checked as :attr:`Gas.hydrogen_fraction` is);
+        y = n_He/n_H = (1 - X)/(4X).
     uvb : UVBackground
         Source of the photo-ionisation and photo-heating rates.
     redshift : float
@@ -65,10 +74,8 @@ class CoolingModel:
 
     def __post_init__(self) -> None:
         X = self.hydrogen_fraction
-        if not (math.isfinite(X) and 0.0 < X <= 1.0):
-            raise InputError(f"hydrogen_fraction must lie in (0, 1], got {X!r}")
-        if not (math.isfinite(self.redshift) and self.redshift >= 0.0):
-            raise InputError(f"redshift must be finite and >= 0, got {self.redshift!r}")
+        check_value(Gas, "hydrogen_fraction", X)
+        check_value(Gas, "redshift", self.redshift)
         if not (1e-5 <= self.log_T_step <= 0.1):
             raise InputError(f"log_T_step must lie in [1e-5, 0.1] dex, got {self.log_T_step!r}")
         table = build_rate_table(LOG_T_MIN, LOG_T_MAX, self.log_T_step)
@@ -222,14 +229,14 @@ class CoolingModel:
         return T.reshape(shape)
 
     def cooling_time(self, nH: Any, T: Any) -> np.ndarray:
-        """Cooling time u / |du/dt| = u rho / |Lambda_net| [s] (inf where Lambda_net = 0)."""
+        """Cooling time u / |du/dt| = u rho / |Lambda_net| [s] (inf where Lambda_net = 0;
+        :func:`hydrotools.cooling.evolve.cooling_time`)."""
         res = self.channels(nH, T)  # one equilibrium solve gives both mu and Lambda_net
         shape = res["mu"].shape
         T = np.broadcast_to(to_cgs(T, "K", "T"), shape)
         rho = np.broadcast_to(to_cgs(nH, "cm^-3", "n_H") * M_PROTON / self.hydrogen_fraction, shape)
         u = _cool.U_PER_T * T / res["mu"]
-        with np.errstate(divide="ignore", over="ignore"):
-            return u * rho / np.abs(res["net_cooling"])
+        return _ev.cooling_time(u, rho, res["net_cooling"])
 
     # -- isochoric evolution ------------------------------------------------------------------
     def evolve(self, u: Any, rho: Any, dt: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -261,3 +268,38 @@ class CoolingModel:
         _ev.cool_isochoric_grid(e, r, d, self.table, self.params, u_new, T_new, status)
         self._raise_failures(status >= 0, "the implicit cooling step", ("u", e), ("rho", r))
         return u_new.reshape(shape), T_new.reshape(shape)
+
+
+@dataclasses.dataclass(frozen=True)
+class Gas:
+    """The gas the microphysics sees: its composition, the UV background and the redshift.
+
+    One config section (``gas:``) that the cooling, sfr and SPH configs embed, so that X is
+    declared and checked once (GADGET-4's ``HydrogenMassFraction``/``TreecoolFile``).
+
+    Parameters
+    ----------
+    hydrogen_fraction : float
+        Hydrogen mass fraction X, in (0, 1) (0.76).
+    uvb : str
+        UV background by name (:func:`~hydrotools.cooling.uvb.uvb_from_name`).
+    redshift : float
+        Redshift of the UV background and the Compton term.
+    """
+
+    hydrogen_fraction: float = param(0.76, doc="hydrogen mass fraction X", check=open_unit_interval)
+    uvb: str = param(
+        "none", doc="UV background: none, katz96, treecool (the packaged table) or a file path"
+    )
+    redshift: float = param(
+        0.0, doc="redshift of the UV background and Compton term", check=(finite, non_negative)
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def cooling(self, log_T_step: float = 1e-3) -> CoolingModel:
+        """The :class:`CoolingModel` of this gas (its UV background read by name)."""
+        return CoolingModel(
+            self.hydrogen_fraction, uvb_from_name(self.uvb), self.redshift, log_T_step
+        )

@@ -14,7 +14,8 @@ import numpy as np
 import xarray as xr
 
 from hydrotools.constants import M_PROTON
-from hydrotools.cooling.cooling import CHANNEL_NAMES, U_PER_T
+from hydrotools.cooling.cooling import CHANNEL_NAMES, U_PER_T, lookup_state
+from hydrotools.cooling.evolve import cooling_time
 from hydrotools.cooling.model import SPECIES, CoolingModel
 from hydrotools.cooling.uvb import UVBackground
 from hydrotools.errors import DataFileError, InputError
@@ -116,8 +117,7 @@ def build_table(
                 data[name][sl] = res[name]
             rho = n * M_PROTON / hydrogen_fraction
             u = U_PER_T * T[None, :] / res["mu"]
-            with np.errstate(divide="ignore", over="ignore"):
-                data["cooling_time"][sl] = u * rho / np.abs(res["net_cooling"])
+            data["cooling_time"][sl] = cooling_time(u, rho, res["net_cooling"])
             if progress is not None:
                 progress(n.size * T.size)
     n2 = (nH**2)[None, :, None]
@@ -167,29 +167,12 @@ def build_table(
 _TINY = 1e-300
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _bilinear(v, x0, inv_dx, y0, inv_dy, x, y):
-    sx = (x - x0) * inv_dx
-    sy = (y - y0) * inv_dy
-    i = min(max(int(sx), 0), v.shape[0] - 2)
-    j = min(max(int(sy), 0), v.shape[1] - 2)
-    wx = sx - i
-    wy = sy - j
-    return (1.0 - wx) * ((1.0 - wy) * v[i, j] + wy * v[i, j + 1]) + wx * (
-        (1.0 - wy) * v[i + 1, j] + wy * v[i + 1, j + 1]
-    )
-
-
 @numba.njit(cache=True, nogil=True, parallel=True)
-def lookup_net_cooling(log_cool, log_heat, lx0, inv_dx, ly0, inv_dy, nH, T, out):
-    """Lambda_net [erg s^-1 cm^-3] at (nH[k], T[k]) by bilinear interpolation in
-    (log10 n_H, log10 T) of log10(cooling / n_H^2) and log10(heating / n_H^2)."""
+def lookup_net_cooling(nH, T, lookup, out):
+    """Lambda_net [erg s^-1 cm^-3] at (nH[k], T[k]) from a packed table
+    (:func:`hydrotools.cooling.cooling.lookup_state`)."""
     for k in numba.prange(nH.size):
-        x = np.log10(nH[k])
-        y = np.log10(T[k])
-        c = 10.0 ** _bilinear(log_cool, lx0, inv_dx, ly0, inv_dy, x, y)
-        h = 10.0 ** _bilinear(log_heat, lx0, inv_dx, ly0, inv_dy, x, y)
-        out[k] = nH[k] * nH[k] * (c - h)
+        out[k] = lookup_state(nH[k], T[k], lookup)[0]
 
 
 class CoolingTableLookup:
@@ -265,5 +248,5 @@ class CoolingTableLookup:
                     f"{name} = {float(arr[np.argmax(bad)])!r} lies off the table ({lo:g} to {hi:g})"
                 )
         out = np.empty(n.size)
-        lookup_net_cooling(self.log_cool, self.log_heat, *self.lx, *self.ly, n, t, out)
+        lookup_net_cooling(n, t, self.packed, out)
         return out.reshape(shape)

@@ -1,21 +1,14 @@
-"""Configuration of grid runs (``configs/grid/*.yaml``)."""
+"""Configuration of grid runs (``configs/grid/*.yaml``); the ``scheme:`` section is the
+solver's own :class:`~hydrotools.grid.solver.Scheme`."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from hydrotools.config import ConfigError, non_negative, one_of, param, positive, section
-from hydrotools.grid.flux import FLUXES
-from hydrotools.grid.reconstruct import RECONSTRUCTIONS
+from hydrotools.grid.solver import Scheme
 
-BOUNDARIES = ("periodic", "outflow", "reflecting")
 PROBLEMS = ("riemann", "advection", "sound_wave", "kh")
-
-
-def cfl_range(x: float) -> str | None:
-    """Check that a Courant number lies in (0, 1]."""
-    return None if 0.0 < x <= 1.0 else f"must lie in (0, 1], got {x!r}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,28 +73,10 @@ class GridRunConfig:
     dim: int = param(1, doc="dimensions: 1, 2 or 3")
     cells: tuple[int, ...] = param([200], doc="cells per axis (one entry per dimension)")
     box: tuple[float, ...] = param([1.0], doc="box length per axis; the box starts at 0")
-    boundaries: tuple[str, ...] = param(
-        ["outflow"], doc="per axis: periodic | outflow | reflecting", check=one_of(*BOUNDARIES)
-    )
-    gamma: float = param(1.4, doc="adiabatic index")
-    reconstruction: str = param(
-        "plm_mc", doc=" | ".join(RECONSTRUCTIONS), check=one_of(*RECONSTRUCTIONS)
-    )
-    flux: str = param("hllc", doc=" | ".join(FLUXES), check=one_of(*FLUXES))
-    integrator: str = param(
-        "muscl_hancock",
-        doc="muscl_hancock (second order) | euler (the seed's first-order update)",
-        check=one_of("muscl_hancock", "euler"),
-    )
-    splitting: str = param(
-        "strang", doc="strang (dimensional splitting) | unsplit", check=one_of("strang", "unsplit")
-    )
-    cfl: float = param(0.8, doc="Courant number, in (0, 1]", check=cfl_range)
     t_end: float = param(0.2, doc="end time", check=positive)
     n_outputs: int = param(4, doc="outputs, evenly spaced up to t_end", check=positive)
     max_steps: int = param(1_000_000, doc="step bound", check=positive)
-    density_floor: float = param(1e-12, doc="density floor (each use is counted)", check=positive)
-    pressure_floor: float = param(1e-12, doc="pressure floor (each use is counted)", check=positive)
+    scheme: Scheme = section(Scheme)
     riemann: RiemannConfig = section(RiemannConfig)
     wave: WaveConfig = section(WaveConfig)
     kh: KHConfig = section(KHConfig)
@@ -109,13 +84,14 @@ class GridRunConfig:
     def __post_init__(self) -> None:
         if self.dim not in (1, 2, 3):
             raise ConfigError("dim", f"must be 1, 2 or 3, got {self.dim}")
-        if not (math.isfinite(self.gamma) and self.gamma > 1.0):
-            raise ConfigError("gamma", f"must be > 1, got {self.gamma!r}")
-        for name in ("cells", "box", "boundaries"):
-            if len(getattr(self, name)) != self.dim:
+        for name, value in (
+            ("cells", self.cells),
+            ("box", self.box),
+            ("scheme.boundaries", self.scheme.boundaries),
+        ):
+            if len(value) != self.dim:
                 raise ConfigError(
-                    name,
-                    f"needs {self.dim} entries (one per axis), got {list(getattr(self, name))}",
+                    name, f"needs {self.dim} entries (one per axis), got {list(value)}"
                 )
         for d, n in enumerate(self.cells):
             if n < 4:
@@ -123,15 +99,9 @@ class GridRunConfig:
         for d, L in enumerate(self.box):
             if not L > 0:
                 raise ConfigError(f"box[{d}]", f"must be > 0, got {L!r}")
-        if self.integrator == "euler" and self.reconstruction != "constant":
-            raise ConfigError(
-                "integrator",
-                "euler (the seed's update with face values at t^n) is stable only with "
-                f"reconstruction: constant, not {self.reconstruction!r}; use muscl_hancock",
-            )
         if self.problem == "kh" and self.dim != 2:
             raise ConfigError("dim", f"kh runs in 2-D, got {self.dim}")
         if self.problem in ("advection", "sound_wave", "kh") and any(
-            b != "periodic" for b in self.boundaries
+            b != "periodic" for b in self.scheme.boundaries
         ):
-            raise ConfigError("boundaries", f"{self.problem} needs periodic boundaries")
+            raise ConfigError("scheme.boundaries", f"{self.problem} needs periodic boundaries")

@@ -11,21 +11,6 @@ from hydrotools.grid.config import GridRunConfig
 from hydrotools.grid.solver import Mesh, Scheme, from_primitive
 
 
-def scheme_from_config(cfg: GridRunConfig) -> Scheme:
-    """The Scheme a config describes."""
-    return Scheme(
-        gamma=cfg.gamma,
-        reconstruction=cfg.reconstruction,
-        flux=cfg.flux,
-        integrator=cfg.integrator,
-        splitting=cfg.splitting,
-        cfl=cfg.cfl,
-        boundaries=cfg.boundaries,
-        density_floor=cfg.density_floor,
-        pressure_floor=cfg.pressure_floor,
-    )
-
-
 def mesh_from_config(cfg: GridRunConfig, scheme: Scheme) -> Mesh:
     """The Mesh a config describes, with the ghosts its reconstruction needs."""
     return Mesh(cells=tuple(cfg.cells), box=tuple(cfg.box), ng=scheme.n_ghost)
@@ -52,7 +37,7 @@ def initial_state(cfg: GridRunConfig, mesh: Mesh) -> np.ndarray:
     grids = np.meshgrid(*[mesh.centres(d) for d in range(mesh.dim)], indexing="ij")
     x = grids[0]
     zeros = np.zeros(mesh.cells)
-    g = cfg.gamma
+    g = cfg.scheme.gamma
     if cfg.problem == "riemann":
         r = cfg.riemann
         left = x < r.x0

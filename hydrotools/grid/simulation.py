@@ -24,7 +24,7 @@ from hydrotools.config import describe
 from hydrotools.errors import DataFileError, InputError
 from hydrotools.exact.kelvin_helmholtz import mode_amplitude
 from hydrotools.grid.config import GridRunConfig
-from hydrotools.grid.problems import initial_state, mesh_from_config, scheme_from_config
+from hydrotools.grid.problems import initial_state, mesh_from_config
 from hydrotools.grid.solver import (
     COUNTER_NAMES,
     Counters,
@@ -236,7 +236,7 @@ def run(
     ConvergenceError
         If the state becomes invalid or ``max_steps`` is exceeded.
     """
-    scheme = scheme_from_config(cfg)
+    scheme = cfg.scheme
     mesh = mesh_from_config(cfg, scheme)
     times = output_times(cfg)
     params = describe(cfg)

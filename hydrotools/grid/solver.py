@@ -18,17 +18,21 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import math
 from collections.abc import Callable, Iterator
 
 import numba
 import numpy as np
 
+from hydrotools.config import ConfigError, check_fields, one_of, param, positive
 from hydrotools.errors import ConvergenceError, InputError
 from hydrotools.grid import kernels
 from hydrotools.grid.flux import FLUXES
 from hydrotools.grid.reconstruct import RECONSTRUCTIONS
 
-BOUNDARY_CODES = {"periodic": 0, "outflow": 1, "reflecting": 2}
+BOUNDARIES = ("periodic", "outflow", "reflecting")
+INTEGRATORS = ("muscl_hancock", "euler")
+SPLITTINGS = ("strang", "unsplit")
 COUNTER_NAMES = ("density_floor", "pressure_floor", "first_order_fallback")
 #: below this many interior cells a step runs on one thread: a parallel region costs tens of
 #: microseconds, and milliseconds when the cores are shared with other processes
@@ -99,18 +103,29 @@ class Mesh:
         return (np.arange(self.cells[axis]) + 0.5) * self.dx[axis]
 
 
+def cfl_range(x: float) -> str | None:
+    """Check that a Courant number lies in (0, 1]."""
+    return None if 0.0 < x <= 1.0 else f"must lie in (0, 1], got {x!r}"
+
+
+def above_one(x: float) -> str | None:
+    """Check that an adiabatic index is finite and > 1."""
+    return None if math.isfinite(x) and x > 1.0 else f"must be > 1, got {x!r}"
+
+
 @dataclasses.dataclass(frozen=True)
 class Scheme:
-    """The numerical scheme.
+    """The numerical scheme, the ``scheme:`` section of a grid run's config.
 
     Parameters
     ----------
     gamma : float
-        Adiabatic index of the ideal gas.
+        Adiabatic index of the ideal gas, > 1.
     reconstruction, flux : str
         Names in :data:`RECONSTRUCTIONS` and :data:`FLUXES`.
     integrator : str
-        ``muscl_hancock`` or ``euler`` (face values used as they are reconstructed).
+        ``muscl_hancock`` or ``euler`` (face values used as they are reconstructed; stable
+        only with the ``constant`` reconstruction).
     splitting : str
         ``strang`` or ``unsplit``.
     cfl : float
@@ -121,36 +136,34 @@ class Scheme:
         Floors applied (and counted) after each update.
     """
 
-    gamma: float = 1.4
-    reconstruction: str = "plm_mc"
-    flux: str = "hllc"
-    integrator: str = "muscl_hancock"
-    splitting: str = "strang"
-    cfl: float = 0.8
-    boundaries: tuple[str, ...] = ("outflow",)
-    density_floor: float = 1e-12
-    pressure_floor: float = 1e-12
+    gamma: float = param(1.4, doc="adiabatic index", check=above_one)
+    reconstruction: str = param(
+        "plm_mc", doc=" | ".join(RECONSTRUCTIONS), check=one_of(*RECONSTRUCTIONS)
+    )
+    flux: str = param("hllc", doc=" | ".join(FLUXES), check=one_of(*FLUXES))
+    integrator: str = param(
+        "muscl_hancock",
+        doc="muscl_hancock (second order) | euler (the seed's first-order update)",
+        check=one_of(*INTEGRATORS),
+    )
+    splitting: str = param(
+        "strang", doc="strang (dimensional splitting) | unsplit", check=one_of(*SPLITTINGS)
+    )
+    cfl: float = param(0.8, doc="Courant number, in (0, 1]", check=cfl_range)
+    boundaries: tuple[str, ...] = param(
+        ["outflow"], doc="per axis: " + " | ".join(BOUNDARIES), check=one_of(*BOUNDARIES)
+    )
+    density_floor: float = param(1e-12, doc="density floor (each use is counted)", check=positive)
+    pressure_floor: float = param(1e-12, doc="pressure floor (each use is counted)", check=positive)
 
     def __post_init__(self) -> None:
-        if self.reconstruction not in RECONSTRUCTIONS:
-            raise InputError(
-                f"unknown reconstruction {self.reconstruction!r}; "
-                f"use one of {', '.join(RECONSTRUCTIONS)}"
-            )
-        if self.flux not in FLUXES:
-            raise InputError(f"unknown flux {self.flux!r}; use one of {', '.join(FLUXES)}")
-        if not 0.0 < self.cfl <= 1.0:
-            raise InputError(f"the CFL number must lie in (0, 1], got {self.cfl!r}")
-        if self.integrator not in ("muscl_hancock", "euler"):
-            raise InputError(f"unknown integrator {self.integrator!r}; use muscl_hancock or euler")
+        check_fields(self)
         if self.integrator == "euler" and self.reconstruction != "constant":
-            raise InputError(
-                "the euler integrator is stable only with the constant reconstruction, "
-                f"not {self.reconstruction!r}"
+            raise ConfigError(
+                "integrator",
+                "euler (the seed's update with face values at t^n) is stable only with "
+                f"reconstruction: constant, not {self.reconstruction!r}; use muscl_hancock",
             )
-        for b in self.boundaries:
-            if b not in BOUNDARY_CODES:
-                raise InputError(f"unknown boundary {b!r}; use one of {', '.join(BOUNDARY_CODES)}")
 
     @property
     def n_ghost(self) -> int:

@@ -13,10 +13,10 @@ stars above ``m_SN`` per unit stellar mass of a power-law IMF (Salpeter by defau
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
+from hydrotools.config import ConfigError, check_fields, fraction, non_negative, param, positive
 from hydrotools.constants import G_NEWTON, M_SUN
 from hydrotools.errors import InputError
 
@@ -40,38 +40,43 @@ def sn_per_mass(
 
 @dataclasses.dataclass(frozen=True)
 class Katz96SF:
-    """Katz96 star formation parameters (their defaults).
+    """Katz96 star formation parameters (their defaults), the ``katz96:`` config section.
 
     Parameters
     ----------
     c_star : float
-        Star formation efficiency (0.1).
+        Star formation efficiency, in (0, 1] (0.1).
     n_H_min : float
         Density floor [cm^-3] (0.1, Katz96's physical density threshold).
     E_SN : float
         Energy per supernova [erg] (1e51).
     imf_slope, m_lo, m_hi, m_sn : float
-        Power-law IMF (Salpeter 2.35 on 0.1-100 Msun) and the SN progenitor mass (8 Msun).
+        Power-law IMF (Salpeter 2.35 on 0.1-100 Msun, slope not 1 or 2) and the SN progenitor
+        mass (8 Msun), with m_lo < m_sn < m_hi.
     convergent_flow : bool
         Require div v < 0 (Katz96's criterion; off for tests in static boxes, where div v is
         zero up to noise).
     """
 
-    c_star: float = 0.1
-    n_H_min: float = 0.1
-    E_SN: float = 1e51
-    imf_slope: float = 2.35
-    m_lo: float = 0.1
-    m_hi: float = 100.0
-    m_sn: float = 8.0
-    convergent_flow: bool = True
+    c_star: float = param(0.1, doc="star formation efficiency", check=fraction)
+    n_H_min: float = param(0.1, unit="cm^-3", doc="density floor", check=non_negative)
+    E_SN: float = param(1e51, unit="erg", doc="energy per supernova", check=positive)
+    imf_slope: float = param(2.35, doc="IMF slope (dN/dm ~ m^-slope)", check=positive)
+    m_lo: float = param(0.1, unit="Msun", doc="IMF lower mass", check=positive)
+    m_hi: float = param(100.0, unit="Msun", doc="IMF upper mass", check=positive)
+    m_sn: float = param(8.0, unit="Msun", doc="lowest SN progenitor mass", check=positive)
+    convergent_flow: bool = param(True, doc="form stars only where div v < 0 (Katz96)")
 
     def __post_init__(self) -> None:
-        if not 0 < self.c_star <= 1:
-            raise InputError(f"c_star must lie in (0, 1], got {self.c_star!r}")
-        if not (self.n_H_min >= 0 and self.E_SN > 0 and math.isfinite(self.E_SN)):
-            raise InputError("n_H_min must be >= 0 and E_SN > 0")
-        sn_per_mass(self.imf_slope, self.m_lo, self.m_hi, self.m_sn)
+        check_fields(self)
+        if not self.m_lo < self.m_sn < self.m_hi:
+            raise ConfigError(
+                "m_sn",
+                f"must lie between m_lo ({self.m_lo!r} Msun) and m_hi ({self.m_hi!r} Msun), "
+                f"got {self.m_sn!r} Msun",
+            )
+        if self.imf_slope in (1.0, 2.0):
+            raise ConfigError("imf_slope", "must not be 1 or 2 (the closed forms divide by 0)")
 
     @property
     def feedback_energy_per_mass(self) -> float:

@@ -39,7 +39,6 @@ def kennicutt_1998(sigma_gas: np.ndarray) -> np.ndarray:
 
 
 def sheet_columns(
-    log_rho: np.ndarray,
     log_P: np.ndarray,
     rate_per_mass: np.ndarray,
     P0: np.ndarray,
@@ -49,8 +48,8 @@ def sheet_columns(
 
     Parameters
     ----------
-    log_rho, log_P : numpy.ndarray, shape (n,)
-        ln rho [g cm^-3] and ln P [dyn cm^-2] of the EOS, P increasing with rho.
+    log_P : numpy.ndarray, shape (n,)
+        ln P [dyn cm^-2] of the EOS on a density grid, P increasing with density.
     rate_per_mass : numpy.ndarray, shape (n,)
         rho_dot* / rho [s^-1] on the same grid.
     P0 : numpy.ndarray, shape (m,)
@@ -94,16 +93,14 @@ def kennicutt_relation(model: SH03Model, nH0: np.ndarray) -> xr.Dataset:
     nH0 = np.asarray(nH0, dtype=float)
     if nH0.ndim != 1 or nH0.size < 2 or not np.all(np.isfinite(nH0) & (nH0 > 0)):
         raise InputError("midplane densities must be at least two finite values > 0 cm^-3")
-    X = model.params.hydrogen_fraction
+    X = model.hydrogen_fraction
     rho0 = nH0 * M_PROTON / X
     # tabulate the EOS from well below threshold to the densest midplane (fine in log rho)
     rho_grid = np.logspace(np.log10(model.rho_th) - 3, np.log10(rho0.max()) + 1e-9, 4000)
     grid = model.evaluate(rho_grid)
     P0 = model.evaluate(rho0)["P_eff"]
     P_th = float(model.evaluate(model.rho_th)["P_eff"])
-    sigma, sfr = sheet_columns(
-        np.log(rho_grid), np.log(grid["P_eff"]), grid["sfr_per_mass"] / YEAR, P0, P_th
-    )
+    sigma, sfr = sheet_columns(np.log(grid["P_eff"]), grid["sfr_per_mass"] / YEAR, P0, P_th)
     sigma_gas = sigma / M_SUN * PC**2
     sigma_sfr = sfr / M_SUN * YEAR * KPC**2
     ks = kennicutt_1998(sigma_gas)

@@ -29,7 +29,7 @@ from scipy.integrate import solve_ivp
 from hydrotools.constants import M_PROTON, YEAR
 from hydrotools.cooling.cooling import net_cooling_at_T, temperature_from_u
 from hydrotools.errors import ConvergenceError, InputError
-from hydrotools.sfr.sh03 import SH03Model
+from hydrotools.sfr.sh03 import SH03Model, density_scalings
 
 
 class _Budget(Exception):
@@ -81,9 +81,9 @@ def evolve_multiphase(
         raise InputError(f"x0 must lie in [0, 1), got {x0!r}")
     p = model.params
     cool = model.cooling
-    X = p.hydrogen_fraction
+    X = model.hydrogen_fraction
     rho0 = nH * M_PROTON / X
-    u_SN, u_c, beta = p.u_SN, p.u_c, p.beta
+    u_SN, u_c, beta = model.u_SN, model.u_c, p.beta
     t0 = p.t0_star * YEAR
     rho_th = model.rho_th
     u_h0 = float(cool.internal_energy(nH, T_hot0))
@@ -111,9 +111,7 @@ def evolve_multiphase(
         u_h = hu / h * u_SN
         uc = cu / c if c > 1e-12 else u_c / u_SN  # the cold phase's own energy (stays u_c)
         if rho > rho_th:
-            r = rho / rho_th
-            inv_t = np.sqrt(r)  # 1/t* in units of 1/t0*
-            A = p.A0 * r**-0.8
+            inv_t, A = density_scalings(rho, rho_th, p.A0)  # 1/t* in units of 1/t0*
             f = 0.0
         else:
             inv_t = 0.0
@@ -158,7 +156,7 @@ def evolve_multiphase(
     x = c / (c + h)
     u_eff = (cu + hu) / (c + h) * u_SN
     qs = model.evaluate(rho_gas)
-    inv_t = np.where(rho_gas > rho_th, np.sqrt(rho_gas / rho_th) / t0, 0.0)
+    inv_t = np.where(rho_gas > rho_th, density_scalings(rho_gas, rho_th, p.A0)[0] / t0, 0.0)
     sfr = (1.0 - beta) * c / (c + h) * inv_t * YEAR
 
     def var(v, long, units):

@@ -30,12 +30,19 @@ Below rho_th gas is ordinary: x = 0, u = u_4 (1e4 K, ionised mu), no star format
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numba
 import numpy as np
 
+from hydrotools.config import (
+    ConfigError,
+    check_fields,
+    fraction,
+    open_unit_interval,
+    param,
+    positive,
+)
 from hydrotools.constants import GAMMA, K_BOLTZMANN, M_PROTON, YEAR
 from hydrotools.cooling import CoolingModel
 from hydrotools.cooling.cooling import net_cooling_at_T, temperature_from_u
@@ -65,86 +72,76 @@ def u_from_T(T: float, mu: float) -> float:
 
 @dataclasses.dataclass(frozen=True)
 class SH03Params:
-    """SH03 model parameters (defaults: SH03's).
+    """SH03 model parameters (defaults: SH03's), the ``sh03:`` config section.
+
+    GADGET-4 names them ``MaxSfrTimescale``, ``FactorSN``, ``FactorEVP``, ``TempSupernova``,
+    ``TempClouds``, ``WindEfficiency`` and ``WindEnergyFraction``. The hydrogen fraction is
+    the gas's (:class:`~hydrotools.cooling.Gas`), so the energies that depend on it are
+    properties of :class:`SH03Model`.
 
     Parameters
     ----------
     t0_star : float
         Star formation timescale at the threshold [yr] (2.1 Gyr).
     beta : float
-        Mass fraction of massive stars that explode at once (0.1).
+        Mass fraction of massive stars that explode at once, in (0, 1) (0.1).
     A0 : float
         Cloud evaporation efficiency at the threshold (1000).
     T_SN : float
         Supernova temperature [K] (1e8); u_SN uses the ionised mu.
     T_cold : float
-        Cold cloud temperature [K] (1000); u_c uses the neutral mu.
-    hydrogen_fraction : float
-        X (0.76).
+        Cold cloud temperature [K] (1000), below T_SN; u_c uses the neutral mu.
+    wind_eta : float
+        Wind mass loading eta (2, SH03 section 4.1).
+    wind_chi : float
+        Fraction chi of the SN energy carried by the wind, in (0, 1] (0.25).
     """
 
-    t0_star: float = 2.1e9
-    beta: float = 0.1
-    A0: float = 1000.0
-    T_SN: float = 1e8
-    T_cold: float = 1000.0
-    hydrogen_fraction: float = 0.76
+    t0_star: float = param(2.1e9, unit="yr", doc="SF timescale at threshold", check=positive)
+    beta: float = param(0.1, doc="mass fraction of massive stars", check=open_unit_interval)
+    A0: float = param(1000.0, doc="cloud evaporation efficiency at threshold", check=positive)
+    T_SN: float = param(1e8, unit="K", doc="supernova temperature", check=positive)
+    T_cold: float = param(1000.0, unit="K", doc="cold cloud temperature", check=positive)
+    wind_eta: float = param(2.0, doc="wind mass loading", check=positive)
+    wind_chi: float = param(0.25, doc="fraction of SN energy in the wind", check=fraction)
 
     def __post_init__(self) -> None:
-        checks = [
-            (0.0 < self.beta < 1.0, f"beta must lie in (0, 1), got {self.beta!r}"),
-            (
-                self.t0_star > 0 and math.isfinite(self.t0_star),
-                f"t0_star must be > 0 yr, got {self.t0_star!r}",
-            ),
-            (self.A0 > 0 and math.isfinite(self.A0), f"A0 must be > 0, got {self.A0!r}"),
-            (self.T_SN > 0 and math.isfinite(self.T_SN), f"T_SN must be > 0 K, got {self.T_SN!r}"),
-            (
-                self.T_cold > 0 and math.isfinite(self.T_cold),
-                f"T_cold must be > 0 K, got {self.T_cold!r}",
-            ),
-            (
-                self.T_cold < self.T_SN,
-                f"T_cold ({self.T_cold!r} K) must be below T_SN ({self.T_SN!r} K)",
-            ),
-            (
-                0.0 < self.hydrogen_fraction <= 1.0,
-                f"hydrogen_fraction must lie in (0, 1], got {self.hydrogen_fraction!r}",
-            ),
-        ]
-        for ok, why in checks:
-            if not ok:
-                raise InputError(why)
-
-    @property
-    def u_SN(self) -> float:
-        """Supernova specific energy [erg g^-1] (T_SN, ionised mu)."""
-        return u_from_T(self.T_SN, mu_ionised(self.hydrogen_fraction))
-
-    @property
-    def u_c(self) -> float:
-        """Cold cloud specific energy [erg g^-1] (T_cold, neutral mu)."""
-        return u_from_T(self.T_cold, mu_neutral(self.hydrogen_fraction))
-
-    @property
-    def u_4(self) -> float:
-        """Specific energy of ordinary gas at 1e4 K [erg g^-1] (ionised mu, as SH03)."""
-        return u_from_T(T_JOIN, mu_ionised(self.hydrogen_fraction))
-
-    @property
-    def epsilon_SN(self) -> float:
-        """SN energy per unit mass of stars formed, beta u_SN / (1 - beta) [erg g^-1]."""
-        return self.beta * self.u_SN / (1.0 - self.beta)
-
-    @property
-    def x_th(self) -> float:
-        """Cold fraction at the threshold, 1 + (A0 + 1)(u_c - u_4) / u_SN (SH03 eq. 22)."""
-        return 1.0 + (self.A0 + 1.0) * (self.u_c - self.u_4) / self.u_SN
+        check_fields(self)
+        if not self.T_cold < self.T_SN:
+            raise ConfigError(
+                "T_cold", f"must be below T_SN ({self.T_SN!r} K), got {self.T_cold!r} K"
+            )
 
 
 # -- kernels ------------------------------------------------------------------------------------
 # layout of the SH03 parameter vector
 S_T0, S_BETA, S_A0, S_USN, S_UC, S_U4, S_RHOTH, S_X, N_S = range(9)
+
+
+@numba.njit(inline="always", **_JIT)
+def density_scalings(rho, rho_th, A0):
+    """``(t0* / t*, A)`` at gas density ``rho`` above the threshold ``rho_th`` (same units).
+
+    t*(rho) = t0* (rho / rho_th)^(-1/2) (SH03 eq. 21) and A(rho) = A0 (rho / rho_th)^(-4/5)
+    (eq. 19); scalars or arrays.
+    """
+    r = rho / rho_th
+    return np.sqrt(r), A0 * r**-0.8
+
+
+@numba.njit(inline="always", **_JIT)
+def relaxed_energy(u, dt, x, u_eff, t_star, A, beta):
+    """Specific energy of multiphase gas after ``dt``, relaxed towards ``u_eff``.
+
+    u(t + dt) = u_eff + (u - u_eff) exp(-dt / tau), tau = t* (1 - x) / (x beta (1 + A)): the
+    time on which the SN heating beta x rho / t* times (1 + A) evaporates the cold phase back
+    into equilibrium (SH03 section 3, as GADGET-2 and GADGET-4 relax it); ``u_eff`` at once
+    when x = 0. ``dt`` and ``t_star`` in the same unit, energies in the same unit.
+    """
+    if x > 0.0:
+        tau = t_star * (1.0 - x) / (x * beta * (1.0 + A))
+        return u_eff + (u - u_eff) * np.exp(-dt / tau)
+    return u_eff
 
 
 @numba.njit(inline="always", **_JIT)
@@ -166,9 +163,8 @@ def effective_state(rho, s, table, params):
     rho_th = s[S_RHOTH]
     if rho <= rho_th:
         return 0.0, s[S_U4], s[S_U4], np.inf, 0.0, 0
-    r = rho / rho_th
-    t_star = s[S_T0] / np.sqrt(r)
-    A = s[S_A0] * r**-0.8
+    root_r, A = density_scalings(rho, rho_th, s[S_A0])
+    t_star = s[S_T0] / root_r
     u_h = s[S_USN] / (1.0 + A) + s[S_UC]
     nH = s[S_X] * rho / M_PROTON
     T_h, xe, st = temperature_from_u(nH, u_h, -1.0, table, params)
@@ -199,7 +195,7 @@ class SH03Model:
     ----------
     params : SH03Params
     cooling : CoolingModel
-        Net cooling of the hot phase (its hydrogen fraction must equal ``params``'s).
+        Net cooling of the hot phase; its hydrogen fraction is the model's.
 
     Attributes
     ----------
@@ -214,23 +210,51 @@ class SH03Model:
 
     def __post_init__(self) -> None:
         p = self.params
-        if abs(self.cooling.hydrogen_fraction - p.hydrogen_fraction) > 1e-12:
-            raise InputError("the cooling model and SH03 must use the same hydrogen_fraction")
-        if not 0.0 < p.x_th < 1.0:
+        if not 0.0 < self.x_th < 1.0:
             raise InputError(
-                f"x_th = {p.x_th:.4g} lies outside (0, 1): with A0 = {p.A0:g} the SN energy "
+                f"x_th = {self.x_th:.4g} lies outside (0, 1): with A0 = {p.A0:g} the SN energy "
                 f"(T_SN = {p.T_SN:g} K) cannot keep the hot phase above 1e4 K"
             )
         s = np.zeros(N_S)
         s[S_T0] = p.t0_star * YEAR
-        s[S_BETA], s[S_A0], s[S_USN], s[S_UC], s[S_U4] = p.beta, p.A0, p.u_SN, p.u_c, p.u_4
-        s[S_X] = p.hydrogen_fraction
+        s[S_BETA], s[S_A0], s[S_USN], s[S_UC], s[S_U4] = p.beta, p.A0, self.u_SN, self.u_c, self.u_4
+        s[S_X] = self.hydrogen_fraction
         object.__setattr__(self, "vector", s)
         object.__setattr__(self, "rho_th", self._solve_threshold())
         s[S_RHOTH] = self.rho_th
 
+    @property
+    def hydrogen_fraction(self) -> float:
+        """X of the gas (the cooling model's)."""
+        return self.cooling.hydrogen_fraction
+
+    @property
+    def u_SN(self) -> float:
+        """Supernova specific energy [erg g^-1] (T_SN, ionised mu)."""
+        return u_from_T(self.params.T_SN, mu_ionised(self.hydrogen_fraction))
+
+    @property
+    def u_c(self) -> float:
+        """Cold cloud specific energy [erg g^-1] (T_cold, neutral mu)."""
+        return u_from_T(self.params.T_cold, mu_neutral(self.hydrogen_fraction))
+
+    @property
+    def u_4(self) -> float:
+        """Specific energy of ordinary gas at 1e4 K [erg g^-1] (ionised mu, as SH03)."""
+        return u_from_T(T_JOIN, mu_ionised(self.hydrogen_fraction))
+
+    @property
+    def epsilon_SN(self) -> float:
+        """SN energy per unit mass of stars formed, beta u_SN / (1 - beta) [erg g^-1]."""
+        return self.params.beta * self.u_SN / (1.0 - self.params.beta)
+
+    @property
+    def x_th(self) -> float:
+        """Cold fraction at the threshold, 1 + (A0 + 1)(u_c - u_4) / u_SN (SH03 eq. 22)."""
+        return 1.0 + (self.params.A0 + 1.0) * (self.u_c - self.u_4) / self.u_SN
+
     def _lambda_over_rho2(self, rho: float, u_h: float) -> float:
-        nH = self.params.hydrogen_fraction * rho / M_PROTON
+        nH = self.hydrogen_fraction * rho / M_PROTON
         T, xe, st = temperature_from_u(nH, u_h, -1.0, self.cooling.table, self.cooling.params)
         if st != 0:
             raise ConvergenceError(f"hot phase u_h = {u_h!r} erg/g has no temperature on the table")
@@ -240,9 +264,9 @@ class SH03Model:
     def _solve_threshold(self) -> float:
         """Fixed-point iteration of SH03 eq. 23 for rho_th (Lambda/rho^2 varies slowly with rho)."""
         p = self.params
-        x = p.x_th
-        u_h = p.u_SN / (1.0 + p.A0) + p.u_c
-        energy = p.beta * p.u_SN - (1.0 - p.beta) * p.u_c
+        x = self.x_th
+        u_h = self.u_SN / (1.0 + p.A0) + self.u_c
+        energy = p.beta * self.u_SN - (1.0 - p.beta) * self.u_c
         factor = x / (1.0 - x) ** 2 * energy / (p.t0_star * YEAR)
         rho = 1e-24
         for _ in range(200):
@@ -260,7 +284,7 @@ class SH03Model:
     @property
     def nH_th(self) -> float:
         """Threshold as a hydrogen number density [cm^-3]."""
-        return self.params.hydrogen_fraction * self.rho_th / M_PROTON
+        return self.hydrogen_fraction * self.rho_th / M_PROTON
 
     def evaluate(self, rho: Any) -> dict[str, np.ndarray]:
         """The quasi-static effective model at gas densities ``rho`` [g cm^-3].
@@ -294,7 +318,7 @@ class SH03Model:
             "P_eff": (GAMMA - 1.0) * r * u_eff,
             "T_eff": u_eff
             * (GAMMA - 1.0)
-            * mu_ionised(p.hydrogen_fraction)
+            * mu_ionised(self.hydrogen_fraction)
             * M_PROTON
             / K_BOLTZMANN,
             "sfr_per_mass": sfr_per_s * YEAR,
@@ -314,8 +338,9 @@ def effective_eos_dataset(model: SH03Model, nH: np.ndarray) -> Any:
     import xarray as xr
 
     p = model.params
+    X = model.hydrogen_fraction
     nH = positive_finite(nH, "cm^-3", "n_H")
-    rho = nH * M_PROTON / p.hydrogen_fraction
+    rho = nH * M_PROTON / X
     e = model.evaluate(rho)
     meta = {
         "P_eff": ("effective pressure (gamma-1) rho u_eff", "dyn cm^-2"),
@@ -344,19 +369,19 @@ def effective_eos_dataset(model: SH03Model, nH: np.ndarray) -> Any:
         kind="sh03_eos",
         rho_threshold=model.rho_th,
         n_H_threshold=model.nH_th,
-        x_threshold=p.x_th,
-        mu_hot=mu_ionised(p.hydrogen_fraction),
-        mu_cold=mu_neutral(p.hydrogen_fraction),
+        x_threshold=model.x_th,
+        mu_hot=mu_ionised(X),
+        mu_cold=mu_neutral(X),
         mu_note="u_SN, u_4 and the hot phase: fully ionised mu; cold clouds: neutral mu",
-        u_SN=p.u_SN,
-        u_cold=p.u_c,
-        u_4=p.u_4,
+        u_SN=model.u_SN,
+        u_cold=model.u_c,
+        u_4=model.u_4,
         t0_star_yr=p.t0_star,
         beta=p.beta,
         A0=p.A0,
         T_SN=p.T_SN,
         T_cold=p.T_cold,
-        hydrogen_fraction=p.hydrogen_fraction,
+        hydrogen_fraction=X,
         cooling=(
             f"Katz96, UV background {model.cooling.uvb.describe()}, z = {model.cooling.redshift:g}"
         ),

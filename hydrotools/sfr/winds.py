@@ -14,27 +14,34 @@ from __future__ import annotations
 
 import math
 
-from hydrotools.errors import InputError
-from hydrotools.sfr.sh03 import SH03Params
+import numpy as np
+
+from hydrotools.sfr.sh03 import SH03Model
 
 
-def wind_speed(params: SH03Params, eta: float, chi: float) -> float:
-    """SH03 wind launch speed [cm s^-1] for mass loading ``eta`` and energy fraction ``chi``."""
-    if not (math.isfinite(eta) and eta > 0):
-        raise InputError(f"wind_eta must be > 0, got {eta!r}")
-    if not (math.isfinite(chi) and 0 < chi <= 1):
-        raise InputError(f"wind_chi must lie in (0, 1], got {chi!r}")
-    return math.sqrt(2.0 * chi * params.epsilon_SN / eta)
+def wind_speed(model: SH03Model) -> float:
+    """SH03 wind launch speed [cm s^-1] for the model's ``wind_eta`` and ``wind_chi``."""
+    p = model.params
+    return math.sqrt(2.0 * p.wind_chi * model.epsilon_SN / p.wind_eta)
 
 
-def wind_launch_probability(
-    params: SH03Params, eta: float, x: float, dt: float, t_star: float
-) -> float:
-    """Probability that a star-forming gas particle joins the wind during ``dt`` [s].
+def wind_launch_probability(eta: float, sf_fraction: np.ndarray) -> np.ndarray:
+    """Probability that a star-forming gas particle joins the wind during a step.
 
     SH03 eq. 29: p_w = 1 - exp(-eta (1 - beta) x dt / t*), the wind mass eta times the mass
-    turned into stars over the step (``t_star`` in s).
+    turned into stars over the step.
+
+    Parameters
+    ----------
+    eta : float
+        Wind mass loading.
+    sf_fraction : numpy.ndarray
+        (1 - beta) x dt / t* of each particle (the exponent of its star formation
+        probability; 0 where it forms no stars).
+
+    Returns
+    -------
+    numpy.ndarray
+        p_w, of the shape of ``sf_fraction``.
     """
-    if t_star <= 0 or not math.isfinite(t_star):
-        return 0.0
-    return 1.0 - math.exp(-eta * (1.0 - params.beta) * x * dt / t_star)
+    return -np.expm1(-eta * np.asarray(sf_fraction))

@@ -24,7 +24,6 @@ import xarray as xr
 
 from hydrotools.config import build
 from hydrotools.constants import M_SUN, YEAR
-from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.cooling.parcel import evolve_parcel
 from hydrotools.errors import DataFileError
 from hydrotools.sph.config import SPHRunConfig
@@ -44,7 +43,7 @@ def run_config(ds: xr.Dataset) -> SPHRunConfig:
 def cooling_reference(ds: xr.Dataset, cfg: SPHRunConfig) -> xr.Dataset:
     """``cooling evolve`` for the box's gas: its initial mean n_H and T, the run's UVB."""
     ph = cfg.physics
-    model = CoolingModel(ph.hydrogen_fraction, uvb_from_name(ph.uvb), ph.redshift)
+    model = ph.gas.cooling()
     t_end = float(ds["time"][-1]) * _time_unit(ds)
     step = ph.cooling_time_step if ph.cooling_time_step > 0 else 0.01
     nH0 = float(ds["mean_nH"][0])

@@ -13,7 +13,9 @@ from hydrotools.config import (
     positive,
     section,
 )
-from hydrotools.sfr.config import Katz96Config, SH03Config
+from hydrotools.cooling.model import Gas
+from hydrotools.sfr.katz96 import Katz96SF
+from hydrotools.sfr.sh03 import SH03Params
 from hydrotools.units import GADGET_LENGTH_CM, GADGET_MASS_G, GADGET_VELOCITY_CM_S, UnitSystem
 
 
@@ -70,11 +72,7 @@ class PhysicsConfig:
     cooling_time_step: float = param(
         0.0, doc="limit dt to this fraction of the cooling time (0: no limit)", check=non_negative
     )
-    hydrogen_fraction: float = param(0.76, doc="hydrogen mass fraction X", check=open_unit_interval)
-    uvb: str = param("none", doc="UV background: none, katz96, treecool or a TREECOOL path")
-    redshift: float = param(
-        0.0, doc="redshift of the UV background and Compton", check=non_negative
-    )
+    gas: Gas = section(Gas)
     star_formation: str = param(
         "none", doc="none | sh03 | katz96", check=one_of("none", "sh03", "katz96")
     )
@@ -89,8 +87,8 @@ class PhysicsConfig:
         check=open_unit_interval,
     )
     seed: int = param(1, doc="random seed of star formation and winds")
-    sh03: SH03Config = section(SH03Config)
-    katz96: Katz96Config = section(Katz96Config)
+    sh03: SH03Params = section(SH03Params)
+    katz96: Katz96SF = section(Katz96SF)
 
     def __post_init__(self) -> None:
         if self.cooling == "table" and not self.cooling_table:

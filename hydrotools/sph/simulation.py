@@ -18,7 +18,6 @@ import xarray as xr
 
 from hydrotools.config import describe
 from hydrotools.constants import M_PROTON, M_SUN, YEAR
-from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset, write_dataset
 from hydrotools.io.snapshots import read_snapshot, write_snapshot
@@ -104,8 +103,8 @@ def box_state(cfg: SPHRunConfig) -> tuple[float, float]:
     and equilibrium gas at ``box_T`` (mu of the run's cooling model)."""
     units = cfg.units.system()
     ph = cfg.physics
-    model = CoolingModel(ph.hydrogen_fraction, uvb_from_name(ph.uvb), ph.redshift)
-    rho = cfg.box_nH * M_PROTON / ph.hydrogen_fraction / units.density
+    model = ph.gas.cooling()
+    rho = cfg.box_nH * M_PROTON / ph.gas.hydrogen_fraction / units.density
     u = float(model.internal_energy(cfg.box_nH, cfg.box_T)) / units.specific_energy
     return rho, u
 
@@ -257,7 +256,7 @@ def _diag_row(
     if sub is not None:
         T = sub.temperatures(p, prm)
         multiphase = p.x_cold > 0 if p.x_cold is not None else np.zeros(p.n, dtype=bool)
-        nH = sub.cfg.hydrogen_fraction * p.rho * sub.units.density / M_PROTON
+        nH = sub.cfg.gas.hydrogen_fraction * p.rho * sub.units.density / M_PROTON
         row.update(
             mean_nH=float(np.average(nH, weights=p.mass)),
             sfr=float(p.sfr.sum()) if p.sfr is not None else 0.0,

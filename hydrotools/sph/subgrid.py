@@ -49,15 +49,14 @@ import numba
 import numpy as np
 
 from hydrotools.constants import GAMMA, KPC, M_PROTON
-from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.cooling.cooling import NO_LOOKUP, net_cooling_state, temperature_from_u_with
 from hydrotools.cooling.equilibrium import P_X
-from hydrotools.cooling.evolve import cool_isochoric_with
+from hydrotools.cooling.evolve import cool_isochoric_with, cooling_time
 from hydrotools.cooling.tables import CoolingTableLookup
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset
-from hydrotools.sfr.sh03 import N_S, S_BETA, S_RHOTH, effective_state
-from hydrotools.sfr.winds import wind_speed
+from hydrotools.sfr.sh03 import N_S, S_BETA, S_RHOTH, SH03Model, effective_state, relaxed_energy
+from hydrotools.sfr.winds import wind_launch_probability, wind_speed
 from hydrotools.sph import forces as F
 from hydrotools.sph.config import PhysicsConfig
 from hydrotools.sph.integrate import Particles, SPHParams, internal_energy, pressure, wrap
@@ -107,11 +106,7 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
                 failed[i] = 1
             out_x[i] = x
             out_rate[i] = (1.0 - s[S_BETA]) * x / t_star
-            if x > 0.0:
-                tau = t_star * (1.0 - x) / (x * s[S_BETA] * (1.0 + A))
-                out_u[i] = u_eff + (u[i] - u_eff) * np.exp(-dt / tau)
-            else:
-                out_u[i] = u_eff
+            out_u[i] = relaxed_energy(u[i], dt, x, u_eff, t_star, A, s[S_BETA])
         elif cooling:
             u_new, _, st = cool_isochoric_with(u[i], rho[i], dt, table, params, lookup)
             out_u[i] = u_new
@@ -131,7 +126,7 @@ def cooling_times(u, rho, table, params, lookup, out_T, out_tcool):
         T, xe, _ = temperature_from_u_with(nH, u[i], -1.0, table, params, lookup)
         net, _, _ = net_cooling_state(nH, T, xe, table, params, lookup)
         out_T[i] = T
-        out_tcool[i] = u[i] * rho[i] / abs(net) if net != 0.0 else np.inf
+        out_tcool[i] = cooling_time(u[i], rho[i], net)
 
 
 @dataclasses.dataclass
@@ -215,8 +210,7 @@ class Subgrid:
     def __init__(self, physics: PhysicsConfig, units: UnitSystem, gas_particle_mass: float):
         self.cfg = physics
         self.units = units
-        X = physics.hydrogen_fraction
-        self.cooling = CoolingModel(X, uvb_from_name(physics.uvb), physics.redshift)
+        self.cooling = physics.gas.cooling()
         self.lookup = NO_LOOKUP
         self.nH_range = (0.0, np.inf)
         if physics.cooling == "table":
@@ -225,28 +219,28 @@ class Subgrid:
         self.s = np.zeros(N_S)  # SH03 off: gas_step never reads it
         self.v_wind = 0.0
         if physics.star_formation == "sh03":
-            self.sh03 = physics.sh03.model(X, physics.uvb, physics.redshift)
+            self.sh03 = SH03Model(physics.sh03, self.cooling)
             self.s = self.sh03.vector
             if physics.winds:
-                v = wind_speed(self.sh03.params, physics.sh03.wind_eta, physics.sh03.wind_chi)
-                self.v_wind = v / units.velocity
-        self.katz96 = physics.katz96.model() if physics.star_formation == "katz96" else None
+                self.v_wind = wind_speed(self.sh03) / units.velocity
+        self.katz96 = physics.katz96 if physics.star_formation == "katz96" else None
         self.m_star = gas_particle_mass / physics.stars_per_gas
 
     def _load_table(self, path: Path) -> None:
         if not path.is_file():
             raise InputError(f"physics.cooling_table: {path} does not exist")
         ds = open_dataset(path)
-        lk = CoolingTableLookup(ds, self.cfg.redshift)
-        if not abs(lk.hydrogen_fraction - self.cfg.hydrogen_fraction) <= 1e-9:
+        gas = self.cfg.gas
+        lk = CoolingTableLookup(ds, gas.redshift)
+        if not abs(lk.hydrogen_fraction - gas.hydrogen_fraction) <= 1e-9:
             raise DataFileError(
                 f"{path} was made with X = {lk.hydrogen_fraction!r}; the run declares "
-                f"physics.hydrogen_fraction = {self.cfg.hydrogen_fraction!r}"
+                f"physics.gas.hydrogen_fraction = {gas.hydrogen_fraction!r}"
             )
         if lk.uv_background_name != self.cooling.uvb.name:
             raise DataFileError(
                 f"{path} was made with the UV background {lk.uv_background_name!r}; the run "
-                f"declares physics.uvb = {self.cfg.uvb!r} ({self.cooling.uvb.name!r})"
+                f"declares physics.gas.uvb = {gas.uvb!r} ({self.cooling.uvb.name!r})"
             )
         self.lookup = lk.packed
         self.nH_range = lk.nH_range
@@ -298,7 +292,7 @@ class Subgrid:
         return np.ones(p.n, dtype=bool) if dec is None else ~dec
 
     def _check_table_range(self, rho_cgs: np.ndarray, active: np.ndarray) -> int:
-        nH = self.cfg.hydrogen_fraction * rho_cgs / M_PROTON
+        nH = self.cfg.gas.hydrogen_fraction * rho_cgs / M_PROTON
         lo, hi = self.nH_range
         off = active & ((nH < lo * (1 - 1e-12)) | (nH > hi * (1 + 1e-12)))
         n_off = int(off.sum())
@@ -365,7 +359,7 @@ class Subgrid:
     def _katz96_rate(self, p, prm, rho, u, active) -> np.ndarray:
         """c_* / t_g [s^-1] of the gas that meets Katz96's criteria (zero elsewhere)."""
         _, t_cool = self._T_tcool(p, prm) if self.cfg.cooling != "off" else (None, np.inf)
-        nH = self.cfg.hydrogen_fraction * rho / M_PROTON
+        nH = self.cfg.gas.hydrogen_fraction * rho / M_PROTON
         c = np.sqrt(GAMMA * (GAMMA - 1.0) * u)
         h = 0.5 * p.H * self.units.length  # Katz96's h is the seed's, half the support radius
         div_v = p.div_v / self.units.time if p.div_v is not None else np.zeros(p.n)
@@ -425,8 +419,7 @@ class Subgrid:
         return int(np.argmin(d2))
 
     def _launch_winds(self, p, r_dt, draw, exclude, rng, rep) -> None:
-        eta = self.cfg.sh03.wind_eta
-        prob = -np.expm1(-eta * r_dt)
+        prob = wind_launch_probability(self.cfg.sh03.wind_eta, r_dt)
         launch = (r_dt > 0) & (draw < prob) & ~exclude
         k = np.nonzero(launch)[0]
         if not k.size:

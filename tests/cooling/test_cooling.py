@@ -153,3 +153,29 @@ def test_table_dataset_conventions(cie):
 def test_bad_grids(lo, hi, match):
     with pytest.raises(InputError, match=match):
         log_grid(lo, hi, 0.1, "T", "K")
+
+
+def test_cooling_time_is_inf_without_net_cooling():
+    """One cooling_time for the model, the tables, the parcel and SPH: u rho / |Lambda_net|,
+    inf where the net rate vanishes, scalars and broadcast arrays alike."""
+    from hydrotools.cooling.evolve import cooling_time
+
+    assert cooling_time(2.0, 3.0, -4.0) == 1.5
+    assert cooling_time(2.0, 3.0, 0.0) == np.inf
+    got = cooling_time(np.array([[2.0], [4.0]]), np.array([3.0]), np.array([[4.0, 0.0]]))
+    np.testing.assert_array_equal(got, [[1.5, np.inf], [3.0, np.inf]])
+
+
+def test_lambda_at_given_u_matches_its_parts(treecool_z0):
+    """net_cooling_u_grid (benchmarked in bench_cooling.py) is T from u, then Lambda_net at T."""
+    from hydrotools.cooling.cooling import net_cooling_u_grid
+
+    nH = np.array([1e-4, 1e-2, 1.0, 10.0])
+    T = np.array([2e4, 3e5, 1e6, 5e7])
+    u = treecool_z0.internal_energy(nH, T)
+    out, T_out, status = np.empty(4), np.empty(4), np.empty(4, dtype=np.int64)
+    m = treecool_z0
+    net_cooling_u_grid(nH, u, m.table, m.params, out, T_out, status)
+    assert np.all(status == 0)
+    np.testing.assert_allclose(T_out, T, rtol=1e-10)
+    np.testing.assert_allclose(out, m.net_cooling(nH, T_out), rtol=1e-10)

@@ -126,3 +126,33 @@ def test_table_lookup_step_matches_the_direct_step(name, request):
                 assert a[2] == b[2] == 0 or a[2] == b[2]
                 worst = max(worst, abs(b[1] / a[1] - 1))
     assert worst < 5e-3, worst
+
+
+def test_regula_falsi_finds_a_bracketed_root():
+    """The one root finder of the u -> T inversion and the implicit step: a known root, the
+    state carried between evaluations, and the failure flags."""
+    import numba
+
+    from hydrotools.cooling.roots import regula_falsi
+
+    @numba.njit
+    def g(x, calls, c):
+        return x**3 - c[0], calls + 1.0, 0
+
+    @numba.njit
+    def fails(x, calls, c):
+        return x - c[0], calls, -1
+
+    @numba.njit
+    def solve(c, max_iter):
+        return regula_falsi(g, (c,), 0.0, -c, 2.0, 8.0 - c, 0.0, 1e-15, 1e-15, max_iter)
+
+    @numba.njit
+    def solve_failing(c):
+        return regula_falsi(fails, (c,), 0.0, -c, 2.0, 2.0 - c, 0.0, 1e-15, 1e-15, 50)
+
+    x, calls, status = solve(2.0, 100)
+    assert status == 0 and x == pytest.approx(2.0 ** (1 / 3), rel=1e-14)
+    assert 3 <= calls < 30  # Anderson-Bjorck converges superlinearly, not bisection-slow
+    assert solve(2.0, 2)[2] == -1  # the iteration bound
+    assert solve_failing(1.0)[2] == -1  # the inner solve of g failed

@@ -70,11 +70,11 @@ def test_refuses_to_overwrite(tmp_path):
     [
         ("riemann.left=[-1,0,1]", "riemann.left[0]: density must be > 0, got -1.0"),
         ("riemann.right=[0.125,0,-0.1]", "riemann.right[2]: pressure must be > 0, got -0.1"),
-        ("cfl=1.5", "cfl: must lie in (0, 1], got 1.5"),
-        ("cfl=0", "cfl: must lie in (0, 1], got 0.0"),
-        ("reconstruction=weno5", "reconstruction: must be one of constant, plm_mc"),
-        ("flux=roe", "flux: must be one of exact, hllc, hlle; got 'roe'"),
-        ("integrator=euler", "integrator: euler"),
+        ("scheme.cfl=1.5", "scheme.cfl: must lie in (0, 1], got 1.5"),
+        ("scheme.cfl=0", "scheme.cfl: must lie in (0, 1], got 0.0"),
+        ("scheme.reconstruction=weno5", "scheme.reconstruction: must be one of constant, plm_mc"),
+        ("scheme.flux=roe", "scheme.flux: must be one of exact, hllc, hlle; got 'roe'"),
+        ("scheme.integrator=euler", "scheme.integrator: euler"),
     ],
 )
 def test_bad_input_names_the_value_and_writes_nothing(tmp_path, override, message):
@@ -89,7 +89,7 @@ def test_negative_initial_pressure_from_a_wave(tmp_path):
     """A sound wave whose pressure dips below zero is refused before anything is written."""
     out = tmp_path / "w"
     r = run("grid", "run", CONFIGS / "sod1d.yaml", "-o", out, "--set", "problem=sound_wave",
-            "--set", "boundaries=[periodic]", "--set", "wave.amplitude=0.9",
+            "--set", "scheme.boundaries=[periodic]", "--set", "wave.amplitude=0.9",
             "--set", "wave.pressure=0.01")  # fmt: skip
     assert r.exit_code == 2 and "initial pressure must be > 0" in r.output
     assert not out.exists() or not any(out.iterdir())

@@ -21,8 +21,8 @@ def l1(problem, n, recon, *extra):
         [
             f"problem={problem}",
             f"cells=[{n}]",
-            "boundaries=[periodic]",
-            f"reconstruction={recon}",
+            "scheme.boundaries=[periodic]",
+            f"scheme.reconstruction={recon}",
             "t_end=1.0",
             "n_outputs=1",
             *extra,
@@ -34,7 +34,9 @@ def l1(problem, n, recon, *extra):
     if problem == "advection":  # one full crossing of the unit box at velocity 1
         exact = w.rho0 * (1 + w.amplitude * np.sin(2 * np.pi * (x - w.velocity * r.time)))
     else:
-        exact = sound_wave_state(x, r.time, w.rho0, w.pressure, w.amplitude, cfg.gamma, 1.0)[0]
+        exact = sound_wave_state(x, r.time, w.rho0, w.pressure, w.amplitude, cfg.scheme.gamma, 1.0)[
+            0
+        ]
     return float(np.mean(np.abs(r.fields()["rho"] - exact)))
 
 
@@ -78,7 +80,7 @@ def test_first_order_damping_matches_the_modified_equation():
     c = np.sqrt(1.4)
     D = c * (1.0 / n) * (1 - nu) / 2
     expected = 2 / np.pi * A * (1 - np.exp(-((2 * np.pi) ** 2) * D * 1.0))
-    got = l1("sound_wave", n, "constant", f"wave.amplitude={A}", f"cfl={nu}")
+    got = l1("sound_wave", n, "constant", f"wave.amplitude={A}", f"scheme.cfl={nu}")
     assert got == pytest.approx(expected, rel=0.05)
 
 
@@ -97,9 +99,9 @@ def test_2d_diagonal_advection_is_second_order(splitting, cfl):
                 "dim=2",
                 f"cells=[{n},{n}]",
                 "box=[1,1]",
-                "boundaries=[periodic,periodic]",
-                f"splitting={splitting}",
-                f"cfl={cfl}",
+                "scheme.boundaries=[periodic,periodic]",
+                f"scheme.splitting={splitting}",
+                f"scheme.cfl={cfl}",
                 "t_end=0.5",
                 "n_outputs=1",
             ],

@@ -21,7 +21,7 @@ def toro(k, *overrides):
     cfg = load_config(GridRunConfig, CONFIGS / f"toro{k}.yaml", overrides)
     r = run(cfg)
     x = r.mesh.centres(0)
-    sol = solve_riemann(cfg.riemann.left, cfg.riemann.right, cfg.gamma)
+    sol = solve_riemann(cfg.riemann.left, cfg.riemann.right, cfg.scheme.gamma)
     rho_e = sol.sample((x - cfg.riemann.x0) / r.time)[0]
     # total variation of the exact density, sampled finely enough to see every wave
     xf = np.linspace(0.0, 1.0, 200_001)
@@ -37,7 +37,7 @@ def test_l1_within_a_few_cells_of_smearing(k, recon, flux):
     capture shocks in 2-3 cells and contacts in 4-6 at 100 cells (w <= 6.4: L1 <= 1.6 TV dx);
     the first-order scheme spreads contacts as sqrt(steps) ~ 8-10 cells (w <= 10: 2.5 TV dx).
     The largest measured ratios are 1.35 (minmod, test 3) and 2.03 (constant, test 3)."""
-    l1, tv_dx, r = toro(k, f"reconstruction={recon}", f"flux={flux}")
+    l1, tv_dx, r = toro(k, f"scheme.reconstruction={recon}", f"scheme.flux={flux}")
     factor = 2.5 if recon == "constant" else 1.6
     assert l1 <= factor * tv_dx
     assert r.counters.density_floor == 0 and r.counters.pressure_floor == 0
@@ -50,8 +50,8 @@ def test_second_order_beats_first_order(k, recon, flux):
     """Every limited reconstruction narrows the captured waves. Test 2 is left out: its error
     sits in the near-vacuum trough between the rarefactions, where all schemes smear alike
     (there PPM's L1 is within 10% of the first-order one)."""
-    high, _, _ = toro(k, f"reconstruction={recon}", f"flux={flux}")
-    low, _, _ = toro(k, "reconstruction=constant", f"flux={flux}")
+    high, _, _ = toro(k, f"scheme.reconstruction={recon}", f"scheme.flux={flux}")
+    low, _, _ = toro(k, "scheme.reconstruction=constant", f"scheme.flux={flux}")
     assert high < 0.8 * low
 
 

@@ -126,7 +126,7 @@ def test_sfr_matches_gadget4(gadget4_path, tmp_path):
         gadget4_path,
         "--snapshot-parameters",
         "--set",
-        "uvb=treecool",
+        "gas.uvb=treecool",
         "-o",
         tmp_path / "sfr.nc",
         "--json",
@@ -249,7 +249,7 @@ def test_cooling_from_a_table_file(gadget4_path, tmp_path):
 
 def test_results_added_to_a_copy_of_the_snapshot(gadget4_path, tmp_path):
     copy = tmp_path / "with_sfr.hdf5"
-    r = run("post", "sfr", gadget4_path, "--snapshot-parameters", "--set", "uvb=treecool",
+    r = run("post", "sfr", gadget4_path, "--snapshot-parameters", "--set", "gas.uvb=treecool",
             "-o", tmp_path / "s.nc", "--into-copy", copy)  # fmt: skip
     assert r.exit_code == 0, r.output
     ds = open_dataset(tmp_path / "s.nc")

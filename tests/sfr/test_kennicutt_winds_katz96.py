@@ -19,7 +19,7 @@ def test_isothermal_sheet_matches_the_sech2_solution():
     c2, k = 1e12, 1e-3
     rho = np.logspace(-30, -18, 6000)
     rho0 = np.array([1e-24, 1e-22, 1e-20])
-    sigma, rate = sheet_columns(np.log(rho), np.log(c2 * rho), k * np.sqrt(rho), c2 * rho0, 0.0)
+    sigma, rate = sheet_columns(np.log(c2 * rho), k * np.sqrt(rho), c2 * rho0, 0.0)
     H = np.sqrt(c2) / np.sqrt(2 * np.pi * G_NEWTON * rho0)
     np.testing.assert_allclose(sigma, 2 * rho0 * H, rtol=1e-12)
     # 96-point Gauss-Legendre on a sqrt-type end point plus log-grid interpolation: 1e-3
@@ -60,13 +60,14 @@ def test_longer_t0_star_lowers_the_relation():
 
 
 def test_wind_speeds_of_the_seed():
-    p = SH03Params()
-    assert wind_speed(p, 2.0, 0.25) / 1e5 == pytest.approx(242.0, abs=0.5)
-    assert wind_speed(p, 2.0, 1.0) / 1e5 == pytest.approx(484.0, abs=1.0)
-    assert wind_launch_probability(p, 2.0, 0.9, 0.0, 1e16) == 0.0
-    assert wind_launch_probability(p, 2.0, 0.9, 1e16, 1e16) == pytest.approx(
-        1 - math.exp(-2 * 0.9 * 0.9)
-    )
+    sh03 = SH03Model()
+    assert wind_speed(sh03) / 1e5 == pytest.approx(242.0, abs=0.5)  # eta = 2, chi = 0.25
+    chi_one = SH03Model(SH03Params(wind_chi=1.0), sh03.cooling)
+    assert wind_speed(chi_one) / 1e5 == pytest.approx(484.0, abs=1.0)
+    # SH03 eq. 29 with (1 - beta) x dt / t* = 0.9 * 0.9 * 1
+    p = wind_launch_probability(2.0, np.array([0.0, 0.9 * 0.9]))
+    assert p[0] == 0.0
+    assert p[1] == pytest.approx(1 - math.exp(-2 * 0.9 * 0.9), rel=1e-15)
 
 
 def test_sn_number_of_a_salpeter_imf():

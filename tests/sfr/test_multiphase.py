@@ -53,7 +53,7 @@ def test_mass_is_conserved_and_cold_energy_constant(sh03):
     total = ds["rho_cold"] + ds["rho_hot"] + ds["rho_star"]
     # the equations conserve gas + stars exactly; Radau at rtol 1e-8 keeps it to ~1e-12
     np.testing.assert_allclose(total.values, total.values[0], rtol=1e-10)
-    np.testing.assert_allclose(ds["u_cold"].values, sh03.params.u_c, rtol=1e-8)
+    np.testing.assert_allclose(ds["u_cold"].values, sh03.u_c, rtol=1e-8)
 
 
 def test_stars_follow_the_integrated_rate(sh03):

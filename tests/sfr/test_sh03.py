@@ -23,13 +23,13 @@ def test_mean_molecular_weights_and_energies():
     # REFERENCES.md: fully ionised 0.588235, neutral 1.219512 for X = 0.76
     assert mu_ionised(0.76) == pytest.approx(0.588235, rel=1e-6)
     assert mu_neutral(0.76) == pytest.approx(1.219512, rel=1e-6)
-    p = SH03Params()
+    p = SH03Model()
     assert p.u_SN == pytest.approx(1.5 * K_BOLTZMANN * 1e8 / (0.5882353 * M_PROTON), rel=1e-6)
     assert p.u_c == pytest.approx(1.5 * K_BOLTZMANN * 1e3 / (1.2195122 * M_PROTON), rel=1e-6)
 
 
 def test_x_th_is_about_0p9(sh03):
-    p = sh03.params
+    p = sh03
     assert p.x_th == pytest.approx(1 + 1001 * (p.u_c - p.u_4) / p.u_SN, rel=1e-14)
     assert 0.89 < p.x_th < 0.92
 
@@ -49,7 +49,7 @@ def test_single_phase_below_threshold(sh03):
     rho = sh03.rho_th * np.array([1e-4, 0.1, 0.999])
     e = sh03.evaluate(rho)
     assert np.all(e["x_cold"] == 0) and np.all(e["sfr_per_mass"] == 0)
-    np.testing.assert_allclose(e["u_eff"], sh03.params.u_4, rtol=1e-14)
+    np.testing.assert_allclose(e["u_eff"], sh03.u_4, rtol=1e-14)
     np.testing.assert_allclose(e["T_eff"], 1e4, rtol=1e-12)
 
 
@@ -57,8 +57,8 @@ def test_jump_to_x_th_with_continuous_pressure(sh03):
     lo, hi = sh03.evaluate(sh03.rho_th * np.array([1 - 1e-9, 1 + 1e-9]))["P_eff"]
     e = sh03.evaluate(sh03.rho_th * (1 + 1e-9))
     # the threshold is solved to 1e-13; the step of 2e-9 in rho moves P by ~4e-9
-    assert float(e["x_cold"]) == pytest.approx(sh03.params.x_th, rel=1e-6)
-    assert float(e["u_eff"]) == pytest.approx(sh03.params.u_4, rel=1e-6)
+    assert float(e["x_cold"]) == pytest.approx(sh03.x_th, rel=1e-6)
+    assert float(e["u_eff"]) == pytest.approx(sh03.u_4, rel=1e-6)
     assert hi == pytest.approx(lo, rel=1e-6)
 
 
@@ -79,20 +79,18 @@ def test_scalings_of_t_star_and_A(sh03):
     assert e["t_star"][0] / e["t_star"][1] == pytest.approx(2.0, rel=1e-12)  # (4)^(1/2)
     assert e["A"][0] / e["A"][1] == pytest.approx(4**0.8, rel=1e-12)
     np.testing.assert_allclose(e["sfr_per_mass"], (1 - 0.1) * e["x_cold"] / e["t_star"], rtol=1e-12)
-    np.testing.assert_allclose(
-        e["u_hot"], sh03.params.u_SN / (1 + e["A"]) + sh03.params.u_c, rtol=1e-14
-    )
+    np.testing.assert_allclose(e["u_hot"], sh03.u_SN / (1 + e["A"]) + sh03.u_c, rtol=1e-14)
 
 
 def test_threshold_satisfies_eq23_and_moves_with_the_parameters(sh03):
     def eq23(model):
-        p = model.params
-        u_h = p.u_SN / (1 + p.A0) + p.u_c
+        p, m = model.params, model
+        u_h = m.u_SN / (1 + p.A0) + m.u_c
         lam = model._lambda_over_rho2(model.rho_th, u_h)
         return (
-            p.x_th
-            / (1 - p.x_th) ** 2
-            * (p.beta * p.u_SN - (1 - p.beta) * p.u_c)
+            m.x_th
+            / (1 - m.x_th) ** 2
+            * (p.beta * m.u_SN - (1 - p.beta) * m.u_c)
             / (p.t0_star * YEAR * lam)
         )
 
@@ -143,12 +141,14 @@ def test_dataset_has_units_and_threshold(sh03):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"beta": 1.0}, "beta must lie in"),
-        ({"beta": 0.0}, "beta must lie in"),
-        ({"t0_star": -1.0}, "t0_star must be > 0"),
-        ({"T_SN": 0.0}, "T_SN must be > 0"),
-        ({"T_cold": 2e8}, "must be below T_SN"),
-        ({"A0": float("nan")}, "A0 must be > 0"),
+        ({"beta": 1.0}, r"beta: must lie in \(0, 1\)"),
+        ({"beta": 0.0}, r"beta: must lie in \(0, 1\)"),
+        ({"t0_star": -1.0}, "t0_star: must be > 0"),
+        ({"t0_star": float("inf")}, "t0_star: must be finite"),
+        ({"T_SN": 0.0}, "T_SN: must be > 0"),
+        ({"T_cold": 2e8}, "T_cold: must be below T_SN"),
+        ({"A0": float("nan")}, "A0: must be finite"),
+        ({"wind_chi": 1.5}, r"wind_chi: must lie in \(0, 1\]"),
     ],
 )
 def test_bad_parameters(kwargs, match):
@@ -160,3 +160,18 @@ def test_bad_parameters(kwargs, match):
 def test_bad_densities(sh03, rho):
     with pytest.raises(InputError, match="rho must be finite and > 0"):
         sh03.evaluate(rho)
+
+
+def test_density_scalings_and_relaxation():
+    """t* and A (SH03 eqs. 19, 21) written once, and the relaxation of u towards u_eff."""
+    import math
+
+    from hydrotools.sfr.sh03 import density_scalings, relaxed_energy
+
+    root, A = density_scalings(4e-24, 1e-24, 1000.0)
+    assert root == 2.0 and A == pytest.approx(1000.0 * 4**-0.8, rel=1e-15)
+    # tau = t* (1 - x) / (x beta (1 + A)) = 1e15 * 0.5 / (0.5 * 0.1 * 10) = 1e15 s
+    got = relaxed_energy(3.0, 1e15, 0.5, 1.0, 1e15, 9.0, 0.1)
+    assert got == pytest.approx(1.0 + 2.0 * math.exp(-1.0), rel=1e-15)
+    assert relaxed_energy(3.0, 0.0, 0.5, 1.0, 1e15, 9.0, 0.1) == 3.0
+    assert relaxed_energy(3.0, 1e10, 0.0, 1.0, 1e15, 9.0, 0.1) == 1.0  # x = 0: at once

@@ -117,8 +117,7 @@ def test_uvb_box_settles_at_the_photoheating_equilibrium(tmp_path, cooling):
             "cooling": cooling,
             "cooling_table": str(table),
             "cooling_time_step": 0.0,
-            "uvb": "katz96",
-            "redshift": 3.0,
+            "gas": {"uvb": "katz96", "redshift": 3.0},
         },
     )
     _, _, ds = _run(tmp_path, cooling, spec)
@@ -272,7 +271,7 @@ def test_bad_physics_input(tmp_path):
     with pytest.raises(DataFileError, match="X = 0.75"):
         Subgrid(cfg.physics, cfg.units.system(), 1.0)
     table = _table(tmp_path, "none", 0.0)
-    spec = _merge(spec, physics={"cooling_table": str(table), "uvb": "treecool"})
+    spec = _merge(spec, physics={"cooling_table": str(table), "gas": {"uvb": "treecool"}})
     cfg = build(SPHRunConfig, spec)
     with pytest.raises(DataFileError, match="UV background"):
         Subgrid(cfg.physics, cfg.units.system(), 1.0)

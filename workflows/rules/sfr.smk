@@ -50,7 +50,7 @@ rule sfr_kennicutt_t0:
     benchmark:
         f"{RESULTS}/benchmarks/sfr_kennicutt_t0_{{t0}}Gyr.tsv"
     shell:
-        "hydrotools sfr kennicutt --config {SFR[config]} --set 't0_star={wildcards.t0} Gyr' "
+        "hydrotools sfr kennicutt --config {SFR[config]} --set 'sh03.t0_star={wildcards.t0} Gyr' "
         "-o {output} --force > {log} 2>&1"
 
 

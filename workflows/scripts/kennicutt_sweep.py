@@ -20,7 +20,7 @@ from hydrotools.io import open_dataset
 
 def t0_star_gyr(ds: xr.Dataset) -> float:
     """The t0* [Gyr] a ``sfr kennicutt`` dataset was computed with (its parameters)."""
-    return float(u.Quantity(json.loads(ds.attrs["parameters"])["t0_star"]).to_value(u.Gyr))
+    return float(u.Quantity(json.loads(ds.attrs["parameters"])["sh03"]["t0_star"]).to_value(u.Gyr))
 
 
 def sweep(datasets: Sequence[xr.Dataset]) -> dict[str, Any]:
