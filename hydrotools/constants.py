@@ -13,8 +13,6 @@ K_BOLTZMANN: float = float(_c.k_B.cgs.value)
 M_PROTON: float = float(_c.m_p.cgs.value)
 #: Planck constant [erg s]
 H_PLANCK: float = float(_c.h.cgs.value)
-#: Electron volt [erg]
-EV: float = float((1 * _u.eV).to_value(_u.erg))
 #: Gravitational constant [cm^3 g^-1 s^-2]
 G_NEWTON: float = float(_c.G.cgs.value)
 #: Solar mass [g]

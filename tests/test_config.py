@@ -51,6 +51,7 @@ def test_bare_numbers_take_the_documented_unit():
         ("gas:\n  hydrogen_fraction: 1.5\n", "gas.hydrogen_fraction", "(0, 1)"),
         ("gas:\n  hydrogen_fraction: 1\n", "gas.hydrogen_fraction", "(0, 1)"),
         ("gas:\n  redshift: -1\n", "gas.redshift", ">= 0"),
+        ("rate_table_step_dex: 0.5\n", "rate_table_step_dex", "[1e-5, 0.1] dex"),
         ("table:\n  redshifts: [3, 0]\n", "table.redshifts", "increase"),
         ("table:\n  redshifts: [0, -1]\n", "table.redshifts[1]", ">= 0"),
         ("table:\n  grid:\n    T_min: 1e5\n    T_max: 1e4\n", "table.grid.T_max", "exceed"),

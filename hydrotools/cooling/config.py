@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from hydrotools.config import ConfigError, non_negative, param, positive, section
-from hydrotools.cooling.model import CoolingModel, Gas
+from hydrotools.cooling.model import CoolingModel, Gas, rate_table_step
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,7 +75,7 @@ class CoolingConfig:
 
     gas: Gas = section(Gas)
     rate_table_step_dex: float = param(
-        1e-3, doc="spacing of the interpolated Katz96 rate table [dex]", check=positive
+        1e-3, doc="spacing of the interpolated Katz96 rate table [dex]", check=rate_table_step
     )
     table: TableConfig = section(TableConfig)
     evolve: EvolveConfig = section(EvolveConfig)

@@ -51,23 +51,16 @@ from hydrotools.cooling.rates import (
     C_REC_HEII,
     C_REC_HEIII,
     C_REC_HII,
+    RATE_NAMES,
 )
 from hydrotools.cooling.roots import regula_falsi
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 
-#: Names of the channels returned by :func:`channels`, in order [erg s^-1 cm^-3].
+#: Names of the channels returned by :func:`channels`, in order [erg s^-1 cm^-3]: the cooling
+#: rates of Katz96 Table 1 (the rate table's columns from C_EXC_HI on), Compton, photo-heating.
 CHANNEL_NAMES: tuple[str, ...] = (
-    "excitation_HI",
-    "excitation_HeII",
-    "ionisation_HI",
-    "ionisation_HeI",
-    "ionisation_HeII",
-    "recombination_HII",
-    "recombination_HeII",
-    "recombination_HeIII",
-    "dielectronic_HeII",
-    "free_free",
+    *RATE_NAMES[C_EXC_HI:],
     "compton",
     "photoheating_HI",
     "photoheating_HeI",

@@ -22,7 +22,7 @@ from hydrotools.cooling import equilibrium as _eq
 from hydrotools.cooling import evolve as _ev
 from hydrotools.cooling.rates import build_rate_table
 from hydrotools.cooling.uvb import NoUVB, UVBackground, uvb_from_name
-from hydrotools.errors import ConvergenceError, InputError
+from hydrotools.errors import ConfigError, ConvergenceError, InputError
 from hydrotools.units import flat_broadcast, positive_finite, to_cgs
 
 #: Temperature range of the Katz96 rate table [log10 K]; the fits are not used outside it.
@@ -32,6 +32,12 @@ LOG_T_MAX = 9.0
 COMPTON_COEFF = 5.41e-36
 
 SPECIES = ("x_HI", "x_HII", "x_HeI", "x_HeII", "x_HeIII", "x_e")
+
+
+def rate_table_step(x: float) -> str | None:
+    """Check that a rate-table spacing lies in [1e-5, 0.1] dex (``CoolingModel.log_T_step``,
+    the cooling config's ``rate_table_step_dex``)."""
+    return None if 1e-5 <= x <= 0.1 else f"must lie in [1e-5, 0.1] dex, got {x!r}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,8 +82,9 @@ class CoolingModel:
         X = self.hydrogen_fraction
         check_value(Gas, "hydrogen_fraction", X)
         check_value(Gas, "redshift", self.redshift)
-        if not (1e-5 <= self.log_T_step <= 0.1):
-            raise InputError(f"log_T_step must lie in [1e-5, 0.1] dex, got {self.log_T_step!r}")
+        why = rate_table_step(self.log_T_step)
+        if why:
+            raise ConfigError("log_T_step", why)
         table = build_rate_table(LOG_T_MIN, LOG_T_MAX, self.log_T_step)
         n_T = table.shape[0]
         photo = self.uvb.rates(self.redshift).as_array()

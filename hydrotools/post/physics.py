@@ -15,6 +15,7 @@ import xarray as xr
 
 from hydrotools.constants import M_PROTON, M_SUN, YEAR
 from hydrotools.cooling import CoolingModel
+from hydrotools.cooling.evolve import cooling_time
 from hydrotools.cooling.model import SPECIES
 from hydrotools.cooling.tables import SPECIES_LONG_NAMES, CoolingTableLookup
 from hydrotools.errors import InputError
@@ -89,8 +90,7 @@ def cooling_per_particle(
             net = eq["net_cooling"] if table is None else table.net_cooling(nH, T)
         except InputError as exc:
             raise _where(gas, ids, exc) from None
-        with np.errstate(divide="ignore"):
-            t_cool = u * rho / np.abs(net)
+        t_cool = cooling_time(u, rho, net)
         row = {"ParticleIDs": ids, "n_H": nH, "T": T, "mu": eq["mu"], "net_cooling": net}
         row |= {s: eq[s] for s in SPECIES}
         row |= {"cooling_time": t_cool, "du_dt": -net / rho}

@@ -10,7 +10,8 @@ particle is updated at its own density:
   interpolated from a ``hydrotools cooling table`` file);
 * **multiphase gas** (SH03, rho > rho_th) takes the quasi-static cold fraction x, star
   formation time t* and effective energy u_eff of :func:`hydrotools.sfr.sh03.effective_state`
-  (SH03 eqs. 15-21), and its specific energy relaxes towards u_eff,
+  (SH03 eqs. 15-21), and its specific energy relaxes towards u_eff
+  (:func:`hydrotools.sfr.sh03.relaxed_energy`),
 
       u(t + dt) = u_eff + (u(t) - u_eff) exp(-dt / tau),
       tau = t* (1 - x) / (x beta (1 + A)),
@@ -28,7 +29,7 @@ particle is updated at its own density:
   turned into stars per step is m [1 - exp(-r dt)] either way. A star takes the position and
   velocity of its gas, so mass and momentum are conserved exactly;
 * **winds** (SH03 section 5): a multiphase particle is launched with probability
-  1 - exp(-eta (1 - beta) x dt / t*), so the launched mass is eta times the mass turned into
+  1 - exp(-eta (1 - beta) x dt / t*) (:func:`hydrotools.sfr.winds.wind_launch_probability`), so the launched mass is eta times the mass turned into
   stars on average, kicked by v_w = sqrt(2 beta chi u_SN / (eta (1 - beta))) in a random
   direction, and decoupled from the hydrodynamics until it has travelled
   ``wind_free_travel`` (t = L / v_w) or its density falls below ``wind_recouple_density``
