@@ -30,9 +30,10 @@ particle is updated at its own density:
   velocity of its gas, so mass and momentum are conserved exactly;
 * **winds** (SH03 section 5): a multiphase particle is launched with probability
   1 - exp(-eta (1 - beta) x dt / t*) (:func:`hydrotools.sfr.winds.wind_launch_probability`),
-  so the launched mass is eta times the mass turned into stars on average, kicked by v_w = sqrt(2 beta chi u_SN / (eta (1 - beta))) in a random
-  direction, and decoupled from the hydrodynamics until it has travelled
-  ``wind_free_travel`` (t = L / v_w) or its density falls below ``wind_recouple_density``
+  so the launched mass is eta times the mass turned into stars on average, kicked by
+  v_w = sqrt(2 beta chi u_SN / (eta (1 - beta))) in a random direction, and decoupled from
+  the hydrodynamics until it has travelled ``wind_free_travel`` (t = L / v_w) or its density
+  falls below ``wind_recouple_density``
   rho_th (GADGET's free-travel length and density factor).
 
 Inside, the microphysics is cgs; the particles are in the run's
