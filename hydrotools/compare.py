@@ -51,7 +51,13 @@ def sod_grid(cells: int = 200) -> dict[str, Any]:
     cfg = load_config(
         GridRunConfig,
         None,
-        ["problem=riemann", f"cells=[{cells}]", f"gamma={GAMMA!r}", "t_end=0.2", "n_outputs=1"],
+        [
+            "problem=riemann",
+            f"cells=[{cells}]",
+            f"scheme.gamma={GAMMA!r}",
+            "t_end=0.2",
+            "n_outputs=1",
+        ],
     )
     start = time.perf_counter()
     r = grid_run(cfg)
@@ -62,7 +68,7 @@ def sod_grid(cells: int = 200) -> dict[str, Any]:
     dV = np.full_like(x, r.mesh.dx[0])
     return {
         "method": "grid",
-        "resolution": f"{cells} cells, {cfg.reconstruction} + {cfg.flux}",
+        "resolution": f"{cells} cells, {cfg.scheme.reconstruction} + {cfg.scheme.flux}",
         "elements": cells,
         "seconds": seconds,
         "steps": r.steps,
@@ -134,8 +140,8 @@ def kh_grid(cells: int = 128, t_end: float = 1.2) -> dict[str, Any]:
             "dim=2",
             f"cells=[{cells},{cells}]",
             "box=[1,1]",
-            "boundaries=[periodic,periodic]",
-            f"gamma={GAMMA!r}",
+            "scheme.boundaries=[periodic,periodic]",
+            f"scheme.gamma={GAMMA!r}",
             f"t_end={t_end}",
             "n_outputs=1",
         ],
@@ -147,7 +153,7 @@ def kh_grid(cells: int = 128, t_end: float = 1.2) -> dict[str, Any]:
     M = r.diagnostics["kh_amplitude"].values
     return {
         "method": "grid",
-        "resolution": f"{cells}^2 cells, {cfg.reconstruction} + {cfg.flux}",
+        "resolution": f"{cells}^2 cells, {cfg.scheme.reconstruction} + {cfg.scheme.flux}",
         "elements": cells * cells,
         "seconds": seconds,
         "steps": r.steps,

@@ -500,8 +500,8 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
     time_unit = snap.meta.units["UnitLength_in_cm"] / snap.meta.units["UnitVelocity_in_cm_per_s"]
     hubble = float(p.get("HubbleParam", 1.0)) or 1.0
     t0 = float(p["MaxSfrTimescale"]) * time_unit / hubble / YEAR
-    out = [f"t0_star={t0!r}"]
-    out += [f"{ours}={float(p[key])!r}" for key, ours in GADGET_SH03.items()]
+    out = [f"sh03.t0_star={t0!r}"]
+    out += [f"sh03.{ours}={float(p[key])!r}" for key, ours in GADGET_SH03.items()]
     return out
 
 
@@ -534,7 +534,7 @@ def sfr_cmd(
     hot phase's cooling). A snapshot's own StarFormationRate is carried along and compared.
     """
     from hydrotools.post.physics import sfr_per_particle
-    from hydrotools.sfr.config import SFRConfig, build_model
+    from hydrotools.sfr.config import SFRConfig
 
     check_output(output, force)
     if into_copy is not None:
@@ -542,7 +542,7 @@ def sfr_cmd(
     snap = _open(snapshot, units_text)
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
-    model = build_model(cfg)
+    model = cfg.model()
     names = ["ParticleIDs", "Density", "Masses"]
     if "StarFormationRate" in snap.fields(0):
         names.append("StarFormationRate")

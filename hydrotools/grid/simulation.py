@@ -27,7 +27,7 @@ from hydrotools.config import describe
 from hydrotools.errors import DataFileError, InputError
 from hydrotools.exact.kelvin_helmholtz import mode_amplitude
 from hydrotools.grid.config import GridRunConfig
-from hydrotools.grid.problems import initial_state, mesh_from_config, scheme_from_config
+from hydrotools.grid.problems import initial_state, mesh_from_config
 from hydrotools.grid.solver import (
     COUNTER_NAMES,
     Counters,
@@ -189,7 +189,7 @@ class GridSimulation:
     """
 
     def __init__(self, cfg: GridRunConfig, last: xr.Dataset | None = None) -> None:
-        self.scheme = scheme = scheme_from_config(cfg)
+        self.scheme = scheme = cfg.scheme
         self.mesh = mesh = mesh_from_config(cfg, scheme)
         self.max_steps = cfg.max_steps
         self.kh = cfg.problem == "kh"

@@ -24,6 +24,7 @@ import xarray as xr
 
 from hydrotools.constants import M_PROTON, M_SUN, YEAR
 from hydrotools.cooling import CoolingModel
+from hydrotools.cooling.evolve import cooling_time
 from hydrotools.cooling.model import SPECIES
 from hydrotools.cooling.tables import SPECIES_LONG_NAMES, CoolingTableLookup
 from hydrotools.errors import InputError
@@ -104,7 +105,7 @@ def cooling_per_particle(
         except InputError as exc:
             raise _where(gas, part["ParticleIDs"], exc) from None
         with np.errstate(divide="ignore"):
-            t_cool = u * rho / np.abs(net)
+            t_cool = cooling_time(u, rho, net)
         row = {"n_H": nH, "T": T, "mu": eq["mu"], "net_cooling": net}
         row |= {s: eq[s] for s in SPECIES}
         row |= {"cooling_time": t_cool, "du_dt": -net / rho}
