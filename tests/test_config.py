@@ -147,7 +147,7 @@ NOT_DECLARATIONS = {
     ("CoolingModel", "hydrogen_fraction"),
     ("CoolingModel", "uvb"),
     ("CoolingModel", "redshift"),
-    ("Snapshot", "redshift"),
+    ("SnapshotMeta", "redshift"),
 }
 
 
