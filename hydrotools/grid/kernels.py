@@ -28,7 +28,7 @@ import numpy as np
 
 from hydrotools.grid.eos import conserved, physical_flux, primitive
 from hydrotools.grid.flux import exact, hllc, hlle
-from hydrotools.grid.reconstruct import constant, minmod, plm_mc, ppm, vanleer
+from hydrotools.grid.reconstruct import constant, plm, ppm
 
 NVAR = 5
 #: counters returned by the kernels: density floor, pressure floor, first-order fallbacks
@@ -37,20 +37,22 @@ N_COUNTERS = 3
 
 @numba.njit(cache=True, error_model="numpy")
 def _reconstruct(code: int, w: np.ndarray, lo: int, hi: int, wm: np.ndarray, wp: np.ndarray):
+    """Face values of one row by the reconstruction of index ``code`` in RECONSTRUCTIONS."""
     if code == 0:
         constant.reconstruct(w, lo, hi, wm, wp)
     elif code == 1:
-        plm_mc.reconstruct(w, lo, hi, wm, wp)
+        plm.reconstruct(w, lo, hi, wm, wp, plm.MC)
     elif code == 2:
-        minmod.reconstruct(w, lo, hi, wm, wp)
+        plm.reconstruct(w, lo, hi, wm, wp, plm.MINMOD)
     elif code == 3:
-        vanleer.reconstruct(w, lo, hi, wm, wp)
+        plm.reconstruct(w, lo, hi, wm, wp, plm.VANLEER)
     else:
         ppm.reconstruct(w, lo, hi, wm, wp)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _flux(code: int, wl: np.ndarray, wr: np.ndarray, i_l: int, i_r: int, g: float):
+    """The flux of index ``code`` in FLUXES between face states ``wl[:, i_l]``, ``wr[:, i_r]``."""
     a = (wl[0, i_l], wl[1, i_l], wl[2, i_l], wl[3, i_l], wl[4, i_l])
     b = (wr[0, i_r], wr[1, i_r], wr[2, i_r], wr[3, i_r], wr[4, i_r])
     if code == 0:

@@ -7,7 +7,8 @@ from hydrotools.exact import solve_riemann
 from hydrotools.grid.eos import physical_flux
 from hydrotools.grid.flux import FLUXES
 from hydrotools.grid.flux.exact import sample_at_zero
-from hydrotools.grid.reconstruct import RECONSTRUCTIONS
+from hydrotools.grid.kernels import _flux, _reconstruct
+from hydrotools.grid.reconstruct import PLM_LIMITERS, RECONSTRUCTIONS
 
 # Toro (2009) Table 4.1 tests 1-5 and their mirror images, plus a state pair whose x/t = 0
 # falls inside the left rarefaction fan (a transonic rarefaction)
@@ -39,15 +40,24 @@ def row(values):
     return w
 
 
+def direct_reconstruct(name, w, lo, hi, wm, wp):
+    """The registry's kernel of ``name`` called directly (not through the kernels' dispatch)."""
+    mod = RECONSTRUCTIONS[name]
+    if name in PLM_LIMITERS:
+        mod.reconstruct(w, lo, hi, wm, wp, PLM_LIMITERS[name])
+    else:
+        mod.reconstruct(w, lo, hi, wm, wp)
+
+
 @pytest.mark.parametrize("name", list(RECONSTRUCTIONS))
 def test_linear_profile_is_reconstructed_exactly(name):
-    mod = RECONSTRUCTIONS[name]
+    stencil = RECONSTRUCTIONS[name].STENCIL
     n = 12
     rho = 1.0 + 0.1 * np.arange(n)  # a linear profile of cell averages
     w = row(rho)
     wm, wp = np.zeros_like(w), np.zeros_like(w)
-    lo, hi = mod.STENCIL, n - mod.STENCIL
-    mod.reconstruct(w, lo, hi, wm, wp)
+    lo, hi = stencil, n - stencil
+    direct_reconstruct(name, w, lo, hi, wm, wp)
     if name == "constant":
         expect_m = expect_p = rho[lo:hi]
     else:  # the face values of a linear function are the averages of its neighbours
@@ -60,12 +70,12 @@ def test_linear_profile_is_reconstructed_exactly(name):
 @pytest.mark.parametrize("name", list(RECONSTRUCTIONS))
 def test_no_new_extrema_at_a_step_or_a_peak(name):
     """Limited face values stay inside the range of the neighbouring averages (seed, "Limiter")."""
-    mod = RECONSTRUCTIONS[name]
+    stencil = RECONSTRUCTIONS[name].STENCIL
     rho = np.array([1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 2.0, 1.0, 1.0, 3.0, 1.0, 1.0, 1.0])
     w = row(rho)
     wm, wp = np.zeros_like(w), np.zeros_like(w)
-    lo, hi = mod.STENCIL, len(rho) - mod.STENCIL
-    mod.reconstruct(w, lo, hi, wm, wp)
+    lo, hi = stencil, len(rho) - stencil
+    direct_reconstruct(name, w, lo, hi, wm, wp)
     for i in range(max(lo, 1), min(hi, len(rho) - 1)):
         lo_i, hi_i = rho[i - 1 : i + 2].min(), rho[i - 1 : i + 2].max()
         for face in (wm[0, i], wp[0, i]):
@@ -102,3 +112,36 @@ def test_supersonic_flow_takes_the_upwind_flux(name):
     assert FLUXES[name].flux(*left, *right, 1.4) == pytest.approx(
         physical_flux(*left, 1.4), rel=1e-13
     )
+
+
+def test_the_kernel_dispatch_follows_the_registries():
+    """The row kernel picks a reconstruction and a flux by its index in RECONSTRUCTIONS and
+    FLUXES: each index must run the kernel its name stands for. On a row and a Riemann
+    problem where every choice gives a different answer, a registry entry without its branch,
+    or branches in another order than the registry, fails here."""
+    rng = np.random.default_rng(4)
+    n = 16
+    w = row(1.0 + 0.5 * np.sin(np.linspace(0.0, 5.0, n)) + 0.1 * rng.random(n))
+    lo, hi = 2, n - 2
+    faces = []
+    for code, name in enumerate(RECONSTRUCTIONS):
+        wm, wp = np.zeros_like(w), np.zeros_like(w)
+        direct_reconstruct(name, w, lo, hi, wm, wp)
+        dm, dp = np.zeros_like(w), np.zeros_like(w)
+        _reconstruct(code, w, lo, hi, dm, dp)
+        np.testing.assert_array_equal(dm, wm, err_msg=name)
+        np.testing.assert_array_equal(dp, wp, err_msg=name)
+        faces.append(wp[0, lo:hi])
+    for i in range(len(faces)):
+        for j in range(i):
+            assert not np.allclose(faces[i], faces[j], rtol=1e-6, atol=0), (i, j)
+    left = np.array([[1.0], [0.3], [0.1], [0.0], [1.0]])
+    right = np.array([[0.125], [0.0], [-0.2], [0.0], [0.1]])
+    fluxes = []
+    for code, name in enumerate(FLUXES):
+        got = _flux(code, left, right, 0, 0, 1.4)
+        assert got == FLUXES[name].flux(*left[:, 0], *right[:, 0], 1.4), name
+        fluxes.append(np.array(got))
+    for i in range(len(fluxes)):
+        for j in range(i):
+            assert not np.allclose(fluxes[i], fluxes[j], rtol=1e-6, atol=0), (i, j)

@@ -1,20 +1,24 @@
-"""Reconstructions of face values from cell averages, one module each, chosen by name.
+"""Reconstructions of face values from cell averages, chosen by name.
 
 Every module has the same face: ``STENCIL`` (the cells either side a face value reads) and
 ``reconstruct(w, lo, hi, wm, wp)``, which fills the left- and right-face primitive values of
-cells ``lo..hi-1`` of one row ``w`` (nvar, n). :data:`RECONSTRUCTIONS` maps the config names
-to the modules; the row kernel (:mod:`hydrotools.grid.kernels`) selects one by its index.
+cells ``lo..hi-1`` of one row ``w`` (nvar, n); the PLM module's ``reconstruct`` takes the
+limiter code as a last argument (:data:`PLM_LIMITERS`). :data:`RECONSTRUCTIONS` maps the
+config names to the modules; the row kernel (:mod:`hydrotools.grid.kernels`) selects one by
+its index.
 """
 
-from hydrotools.grid.reconstruct import constant, minmod, plm_mc, ppm, vanleer
+from hydrotools.grid.reconstruct import constant, plm, ppm
 
 #: config name -> module, in the order of the kernel's index
 RECONSTRUCTIONS = {
     "constant": constant,
-    "plm_mc": plm_mc,
-    "minmod": minmod,
-    "vanleer": vanleer,
+    "plm_mc": plm,
+    "minmod": plm,
+    "vanleer": plm,
     "ppm": ppm,
 }
+#: config name of a piecewise-linear reconstruction -> its limiter code in :mod:`.plm`
+PLM_LIMITERS = {"plm_mc": plm.MC, "minmod": plm.MINMOD, "vanleer": plm.VANLEER}
 
-__all__ = ["RECONSTRUCTIONS"]
+__all__ = ["PLM_LIMITERS", "RECONSTRUCTIONS"]

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from hydrotools.grid.reconstruct.plm_mc import slope
+from hydrotools.grid.reconstruct.plm import mc_slope
 
 STENCIL = 2
 
@@ -25,7 +25,7 @@ STENCIL = 2
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def face(q_m: float, q_0: float, q_p: float, q_pp: float) -> float:
     """a_{j+1/2} from a_{j-1}, a_j, a_{j+1}, a_{j+2} (CW84 eq. 1.6 on a uniform mesh)."""
-    return 0.5 * (q_0 + q_p) - (slope(q_0, q_p, q_pp) - slope(q_m, q_0, q_p)) / 6.0
+    return 0.5 * (q_0 + q_p) - (mc_slope(q_0, q_p, q_pp) - mc_slope(q_m, q_0, q_p)) / 6.0
 
 
 @numba.njit(cache=True, error_model="numpy")
