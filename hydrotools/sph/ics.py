@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hydrotools.exact.gresho import gresho_state
 from hydrotools.io.datasets import atomic_path
 from hydrotools.sph.forces import ENTROPY
 from hydrotools.sph.integrate import Particles, SPHParams
@@ -147,22 +148,6 @@ def sedov(
         (params.gamma - 1) * u / rho ** (params.gamma - 1) if params.formulation == ENTROPY else u
     )
     return p
-
-
-def gresho_state(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Gresho & Chan (1990) vortex: v_phi(r) and P(r) for rho = 1."""
-    v = np.where(r < 0.2, 5 * r, np.where(r < 0.4, 2 - 5 * r, 0.0))
-    with np.errstate(divide="ignore"):
-        P = np.where(
-            r < 0.2,
-            5 + 12.5 * r * r,
-            np.where(
-                r < 0.4,
-                9 + 12.5 * r * r - 20 * r + 4 * np.log(np.maximum(5 * r, 1e-300)),
-                3 + 4 * np.log(2.0),
-            ),
-        )
-    return v, P
 
 
 def gresho(n: int, params: SPHParams, pos: np.ndarray | None = None) -> Particles:
