@@ -1,13 +1,15 @@
-"""Matplotlib figures used by the CLI and the workflows (PNG, written atomically)."""
+"""Matplotlib figures used by the CLI and the workflows (PNG, written atomically).
+
+The library leaves the choice of matplotlib backend to its user (a notebook keeps its inline
+backend); the ``hydrotools`` command line and the workflow scripts choose the non-interactive
+Agg backend themselves, so that they run without a display.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr

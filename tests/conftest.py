@@ -2,6 +2,9 @@
 
 import os
 
+# figures go to files: the library leaves the backend to its user, and the tests run headless
+os.environ.setdefault("MPLBACKEND", "Agg")
+
 import pytest
 
 from hydrotools.cooling import CoolingModel, uvb_from_name

@@ -3,9 +3,15 @@
 Commands parse options and config, call the Python API, write through :mod:`hydrotools.io`
 and report progress; no physics lives here. User errors (:class:`~hydrotools.errors.InputError`)
 print one line and exit with code 2.
+
+Figures are drawn with matplotlib's non-interactive Agg backend unless ``MPLBACKEND`` names
+another: the command line writes files and must run without a display (the library itself
+leaves the backend alone).
 """
 
 from __future__ import annotations
+
+import os
 
 import click
 
@@ -17,6 +23,8 @@ from hydrotools.cli.grid import grid
 from hydrotools.cli.post import post
 from hydrotools.cli.sfr import sfr
 from hydrotools.cli.sph import sph
+
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 @click.group(cls=HydrotoolsGroup, context_settings={"help_option_names": ["-h", "--help"]})
