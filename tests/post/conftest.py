@@ -5,23 +5,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-SHARED = Path(__file__).parents[3] / "shared" / "data"
+from tests.shared_data import shared_file
 
 
 @pytest.fixture(scope="session")
 def swift_path() -> Path:
-    path = SHARED / "swift_sedov16_t0.05.hdf5"
-    if not path.exists():
-        pytest.skip("shared SWIFT snapshot not available")
-    return path
+    return shared_file("swift_sedov16_t0.05.hdf5")
 
 
 @pytest.fixture(scope="session")
 def gadget4_path() -> Path:
-    path = SHARED / "gadget4_sf_box_1Gyr.hdf5"
-    if not path.exists():
-        pytest.skip("shared GADGET-4 snapshot not available")
-    return path
+    return shared_file("gadget4_sf_box_1Gyr.hdf5")
 
 
 @pytest.fixture(scope="session")

@@ -1,7 +1,5 @@
 """SH03 quasi-static model: threshold, continuity, limits, and GADGET-4's own SFRs."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -10,8 +8,7 @@ from hydrotools.cooling import CoolingModel, uvb_from_name
 from hydrotools.errors import InputError
 from hydrotools.sfr import SH03Model, SH03Params
 from hydrotools.sfr.sh03 import cold_fraction, effective_eos_dataset, mu_ionised, mu_neutral
-
-SHARED = Path(__file__).parents[3] / "shared" / "data"
+from tests.shared_data import shared_file
 
 
 @pytest.fixture(scope="module")
@@ -112,10 +109,9 @@ def test_threshold_near_sh03_value(sh03):
 
 def test_against_gadget4_star_formation_rates():
     """GADGET-4 (226f62e) SH03 run: per-particle SFR of its 1262 gas particles."""
-    h5py = pytest.importorskip("h5py")
-    path = SHARED / "gadget4_sf_box_1Gyr.hdf5"
-    if not path.exists():
-        pytest.skip("shared GADGET-4 snapshot not available")
+    import h5py
+
+    path = shared_file("gadget4_sf_box_1Gyr.hdf5")
     with h5py.File(path) as f:
         g = f["PartType0"]
         rho = g["Density"][:].astype(float) * g["Density"].attrs["to_cgs"]

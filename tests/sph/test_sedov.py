@@ -1,8 +1,6 @@
 """Sedov blast: a small run in CI (conservation, blast radius), SWIFT's snapshot read and
 compared with the same exact solution, and the 64^3 accuracy run (slow)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -12,8 +10,7 @@ from hydrotools.io.snapshots import read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
 from hydrotools.sph.simulation import run
-
-SHARED = Path(__file__).parents[3] / "shared" / "data"
+from tests.shared_data import shared_file
 
 
 def sedov(tmp_path, n):
@@ -43,9 +40,7 @@ def test_small_sedov_conserves_and_expands(tmp_path):
 def test_as_good_as_swift_at_the_same_resolution(tmp_path):
     """SWIFT (GADGET-2 scheme) 16^3 Sedov at t = 0.05 against ours, both against the exact
     solution: measured L1(rho) 0.328 (SWIFT) and 0.282 (ours), peak density 1.54 and 1.59."""
-    path = SHARED / "swift_sedov16_t0.05.hdf5"
-    if not path.exists():
-        pytest.skip("shared SWIFT snapshot not available")
+    path = shared_file("swift_sedov16_t0.05.hdf5")
     swift = compare(read_snapshot(path), "sedov")
     assert swift["time"] == pytest.approx(0.05)
     ours, _ = sedov(tmp_path, 16)
