@@ -98,12 +98,31 @@ def test_growth_rate_fit_recovers_an_exponential():
     assert KH_FIT_WINDOW[0] < KH_FIT_WINDOW[1] <= 1.2
 
 
-@pytest.mark.slow
-def test_sph_64_growth_is_measured_and_bounded_by_theory():
+@pytest.fixture(scope="module")
+def sph_64():
     """The SPH engine (GADGET-2 entropy SPH, signal viscosity with Balsara, 64^2 particles)
-    on the same set-up. The seed's 'difficulties with hydro instabilities': no numerical
-    scheme may grow the mode faster than linear theory (beyond the fit's few per cent), and
-    the measured rate is reported in the README; it is far below the grid's."""
-    r = kh_sph(resolution=64)
-    assert np.all(np.isfinite(r["amplitude"]))
-    assert r["growth_rate"] < 1.05 * SIGMA
+    on the grid's set-up."""
+    return kh_sph(resolution=64)
+
+
+@pytest.mark.slow
+def test_sph_64_growth_is_bounded_by_theory(sph_64):
+    """A physical bound only: no numerical scheme may grow the mode faster than linear
+    theory (beyond the fit's few per cent, 5%); this alone would pass a run that suppresses
+    the instability, which is what the strict xfail below documents."""
+    assert np.all(np.isfinite(sph_64["amplitude"]))
+    assert sph_64["growth_rate"] < 1.05 * SIGMA
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="known failure of GADGET-2 SPH (the seed's 'difficulties with hydro "
+    "instabilities'): the mode does not grow at 64^2 (measured rate -0.57 against linear "
+    "theory's 2.83) and reaches only 0.36, -87% of linear theory, at 128^2 (README); the grid at "
+    "64^2 is within 12%",
+)
+def test_sph_64_grows_the_mode_at_the_linear_rate(sph_64):
+    """What a scheme that captures the instability does at this resolution: the grid's own
+    tolerance at 64^2 (test_grid_64_growth_rate)."""
+    assert sph_64["growth_rate"] == pytest.approx(SIGMA, rel=0.12)

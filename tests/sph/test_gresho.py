@@ -31,7 +31,8 @@ def l1_vphi(tmp_path, balsara):
 def test_balsara_switch_slows_the_decay(tmp_path):
     with_switch = l1_vphi(tmp_path, True)
     without = l1_vphi(tmp_path, False)
-    # measured at 32^2, t = 0.5: 0.094 with the switch, 0.142 without (64^2, t = 1: 0.128 / 0.191)
+    # measured at 32^2, t = 0.5: 0.094 with the switch, 0.142 without (64^2, t = 1: 0.128 / 0.191).
+    # Regression ceilings: the ratio 0.66 against 0.8, and 0.15 ~1.6x the measured 0.094.
     assert with_switch < 0.8 * without
     assert with_switch < 0.15
 
@@ -40,4 +41,5 @@ def test_balsara_switch_slows_the_decay(tmp_path):
 def test_gresho_64_to_t1(tmp_path):
     cfg = load_config(SPHRunConfig, "configs/sph/gresho2d.yaml", ["n_snapshots=1"])
     run(cfg, tmp_path)
+    # regression ceiling: measured 0.128 (README), 0.14 ~1.1x
     assert compare(read_snapshot(tmp_path / "snapshot_000.hdf5"), "gresho")["L1"]["v_phi"] < 0.14

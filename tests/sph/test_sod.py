@@ -38,16 +38,24 @@ def sweep():
 def test_l1_converges(sweep):
     errs = [l1_density(sweep[n][0]) for n in (100, 200, 400)]
     order = -np.polyfit(np.log([100, 200, 400]), np.log(errs), 1)[0]
-    # measured: 0.0176, 0.0095, 0.0054 -> order 0.85 (shocks and contacts cap SPH near 1)
+    # measured: 0.0176, 0.0096, 0.0054 -> order 0.85. Regression ceiling: 0.008 is ~1.5x the
+    # measured L1 at 400. The order's window is physical: shocks and contacts cap any
+    # scheme's L1 convergence at first order (the smooth rarefaction alone would give 2), and
+    # SPH's kernel smoothing of the contact keeps it a little below 1.
     assert errs[-1] < 0.008
     assert 0.7 < order < 1.2, (errs, order)
 
 
-def test_momentum_to_round_off_and_energy_to_0p5_percent(sweep):
+def test_momentum_to_round_off_and_energy_to_the_integrator_error(sweep):
+    """Pair forces are antisymmetric, so momentum is exact to round-off (measured 2e-16 of
+    sum m|v|); total energy is conserved only up to the time-integration error of the
+    leapfrog (the semi-discrete equations conserve it exactly, the steps do not): measured
+    |dE/E| 1.0e-6, 4.4e-6, 3.5e-6 at 100, 200, 400; the ceiling 1e-5 is ~2x the largest (a
+    regression ceiling, not a physical bound)."""
     for p, _, c0, c1 in sweep.values():
         scale = np.sum(p.mass * np.abs(p.vel[:, 0]))
         assert abs(c1["momentum_x"] - c0["momentum_x"]) < 1e-12 * scale
-        assert abs(c1["total_energy"] / c0["total_energy"] - 1) < 5e-3
+        assert abs(c1["total_energy"] / c0["total_energy"] - 1) < 1e-5
         assert c1["mass"] == c0["mass"]
 
 
@@ -66,9 +74,12 @@ def test_shock_position(sweep):
     "kw", [{"formulation": ENERGY}, {"viscosity": MONAGHAN}, {"balsara": False}]
 )
 def test_other_scheme_choices_solve_sod(kw):
+    """Regression ceilings: measured L1(rho) 0.0098 (energy), 0.0096 (Monaghan), 0.0096
+    (no Balsara) against 0.015 (~1.5x); |dE/E| 2.7e-5 (energy formulation), 5.2e-6, 4.4e-6
+    against 5e-5 (~2x the largest)."""
     p, _, c0, c1 = run(200, **kw)
     assert l1_density(p) < 0.015
-    assert abs(c1["total_energy"] / c0["total_energy"] - 1) < 5e-3
+    assert abs(c1["total_energy"] / c0["total_energy"] - 1) < 5e-5
 
 
 def test_angular_momentum_to_round_off_in_an_open_box():

@@ -49,15 +49,37 @@ def star_left(p):
 
 def test_sod_3d_from_glass_cubes():
     s, P, u, l1 = star_left(run_3d(glass_steps=100))
-    # measured: P 0.291, u 0.855 (exact 0.294, 0.841), L1(rho) 0.018 at this low resolution
+    # measured: P 0.291, u 0.855 (exact 0.294, 0.841), L1(rho) 0.018 at this low resolution.
+    # The star state is held to the exact solution within 5% (the plateau's post-shock
+    # ringing at 48 particles across the tube, a few per cent); 0.025 is a regression
+    # ceiling, ~1.4x the measured L1(rho).
     assert P == pytest.approx(s.p_star, rel=0.05)
     assert u == pytest.approx(s.u_star, rel=0.05)
     assert l1 < 0.025
 
 
-def test_lattice_start_is_the_known_failure():
-    """Kept as a regression marker: lattices give P* ~0.38 (30% high) at every resolution."""
-    s, P, _, _ = star_left(run_3d(glass_steps=0))
+@pytest.fixture(scope="module")
+def lattice_star():
+    """The star state of the run from lattices (no glass relaxation)."""
+    return star_left(run_3d(glass_steps=0))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known artefact: from lattices the rarefaction stretches the lattice along x only "
+    "and the star pressure comes out ~30% high (measured P* 0.38 against 0.294, at every "
+    "resolution); glass cubes cure it (test_sod_3d_from_glass_cubes)",
+)
+def test_lattice_start_gives_the_exact_star_pressure(lattice_star):
+    s, P, _, _ = lattice_star
+    assert P == pytest.approx(s.p_star, rel=0.05)
+
+
+def test_lattice_artefact_regression_guard(lattice_star):
+    """Not a physics check: a guard that the lattice run still shows the documented
+    artefact (P* > 1.15 p*, measured 1.3 p*). The day it is fixed, this fails together with
+    the strict xfail above turning XPASS: delete this guard and the xfail marker then."""
+    s, P, _, _ = lattice_star
     assert P > 1.15 * s.p_star
 
 
