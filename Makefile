@@ -6,7 +6,7 @@ STAMP   = $(VENV)/.installed
 CONFIG ?= configs/pipeline.yaml
 CORES  ?= 2
 
-.PHONY: run test test-slow lint format bench clean
+.PHONY: run test test-slow lint format bench validation clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,11 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_sph.py
 	$(BIN)/python benchmarks/bench_grid.py
 	$(BIN)/python benchmarks/bench_post.py
+
+## validation: rewrite docs/VALIDATION.md from fresh runs (a few minutes; VALIDATION_FLAGS=--full
+## adds the large runs)
+validation: $(STAMP)
+	$(BIN)/python benchmarks/validation.py $(VALIDATION_FLAGS)
 
 ## clean: the venv, results and caches, numba's compiled kernels included (numba does not
 ## see edits to functions that a cached kernel calls from another file)

@@ -1,4 +1,4 @@
-"""Print the README's L1 table: Toro's tests 1-5 for every reconstruction/flux pair.
+"""Print the L1 table of docs/VALIDATION.md: Toro's tests 1-5 for every reconstruction/flux pair.
 
 Each configs/grid/toro{k}.yaml is run as it stands (100 cells, CFL 0.9, MUSCL-Hancock) with
 the reconstruction and flux swapped; L1(rho) is the mean |rho - rho_exact| over the cells.

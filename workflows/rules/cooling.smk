@@ -1,6 +1,7 @@
 # Cooling tables (with and without a UV background) one per redshift, their cooling-curve plots,
 # and a parcel cooling at fixed density. A redshift is a wildcard: changing one in the config
-# reruns only its tables and plots (and the report that lists them).
+# reruns only its tables and plots (and the report that lists them). Every rule that reads a
+# config file takes it as an input, so editing the file reruns what depends on it.
 COOLING = config["cooling"]
 REDSHIFTS = [f"{z:g}" for z in COOLING["redshifts"]]
 
@@ -18,6 +19,8 @@ wildcard_constraints:
 
 
 rule cooling_table:
+    input:
+        config=COOLING["config"],
     output:
         f"{RESULTS}/cooling/table_{{uvb}}_z{{z}}.nc",
     log:
@@ -26,7 +29,7 @@ rule cooling_table:
         f"{RESULTS}/benchmarks/cooling_table_{{uvb}}_z{{z}}.tsv"
     threads: 2
     shell:
-        "NUMBA_NUM_THREADS={threads} hydrotools cooling table --config {COOLING[config]} "
+        "NUMBA_NUM_THREADS={threads} hydrotools cooling table --config {input.config} "
         "--uvb {wildcards.uvb} --redshift {wildcards.z} -o {output} --force > {log} 2>&1"
 
 
@@ -44,6 +47,8 @@ rule cooling_plot:
 
 
 rule cooling_parcel:
+    input:
+        config=COOLING["config"],
     output:
         nc=f"{RESULTS}/cooling/parcel_{{uvb}}.nc",
         png=f"{RESULTS}/cooling/parcel_{{uvb}}.png",
@@ -52,5 +57,5 @@ rule cooling_parcel:
     benchmark:
         f"{RESULTS}/benchmarks/cooling_parcel_{{uvb}}.tsv"
     shell:
-        "hydrotools cooling evolve --config {COOLING[config]} --uvb {wildcards.uvb} "
+        "hydrotools cooling evolve --config {input.config} --uvb {wildcards.uvb} "
         "-o {output.nc} --plot {output.png} --force > {log} 2>&1"

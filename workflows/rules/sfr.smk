@@ -15,6 +15,8 @@ rule sfr_all:
 
 
 rule sfr_dataset:
+    input:
+        config=SFR["config"],
     output:
         f"{RESULTS}/sfr/{{kind}}.nc",
     wildcard_constraints:
@@ -24,7 +26,7 @@ rule sfr_dataset:
     benchmark:
         f"{RESULTS}/benchmarks/sfr_{{kind}}.tsv"
     shell:
-        "hydrotools sfr {wildcards.kind} --config {SFR[config]} -o {output} --force > {log} 2>&1"
+        "hydrotools sfr {wildcards.kind} --config {input.config} -o {output} --force > {log} 2>&1"
 
 
 rule sfr_plot:
@@ -41,6 +43,8 @@ rule sfr_plot:
 
 
 rule sfr_kennicutt_t0:
+    input:
+        config=SFR["config"],
     output:
         f"{RESULTS}/sfr/kennicutt_t0/t0_{{t0}}Gyr.nc",
     wildcard_constraints:
@@ -50,7 +54,7 @@ rule sfr_kennicutt_t0:
     benchmark:
         f"{RESULTS}/benchmarks/sfr_kennicutt_t0_{{t0}}Gyr.tsv"
     shell:
-        "hydrotools sfr kennicutt --config {SFR[config]} --set 't0_star={wildcards.t0} Gyr' "
+        "hydrotools sfr kennicutt --config {input.config} --set 't0_star={wildcards.t0} Gyr' "
         "-o {output} --force > {log} 2>&1"
 
 

@@ -52,10 +52,11 @@ wildcard_constraints:
 
 
 rule sph_run:
+    input:
+        config=lambda wc: RUNS[wc.name]["config"],
     output:
         diagnostics=f"{RESULTS}/sph/{{name}}/diagnostics.nc",
     params:
-        config=lambda wc: RUNS[wc.name]["config"],
         sets=lambda wc: sets(RUNS[wc.name]),
         out=lambda wc: f"{RESULTS}/sph/{wc.name}",
     log:
@@ -64,7 +65,7 @@ rule sph_run:
         f"{RESULTS}/benchmarks/sph_run_{{name}}.tsv"
     threads: 2
     shell:
-        "NUMBA_NUM_THREADS={threads} hydrotools sph run {params.config} {params.sets} "
+        "NUMBA_NUM_THREADS={threads} hydrotools sph run {input.config} {params.sets} "
         "-o {params.out} --force > {log} 2>&1"
 
 
@@ -85,10 +86,11 @@ rule sph_compare:
 
 
 rule sod_sweep_run:
+    input:
+        config=SWEEP["config"],
     output:
         diagnostics=f"{RESULTS}/sph/sod1d_sweep/res{{resolution}}/diagnostics.nc",
     params:
-        config=SWEEP["config"],
         out=lambda wc: f"{RESULTS}/sph/sod1d_sweep/res{wc.resolution}",
     log:
         f"{RESULTS}/logs/sod_sweep_run_res{{resolution}}.log",
@@ -96,7 +98,7 @@ rule sod_sweep_run:
         f"{RESULTS}/benchmarks/sod_sweep_run_res{{resolution}}.tsv"
     threads: 2
     shell:
-        "NUMBA_NUM_THREADS={threads} hydrotools sph run {params.config} "
+        "NUMBA_NUM_THREADS={threads} hydrotools sph run {input.config} "
         "--set resolution={wildcards.resolution} --set n_snapshots=1 "
         "-o {params.out} --force > {log} 2>&1"
 
@@ -135,10 +137,11 @@ rule sod_convergence:
 
 
 rule box_run:
+    input:
+        config=lambda wc: BOXES[wc.box]["config"],
     output:
         diagnostics=f"{RESULTS}/sph/boxes/{{box}}/diagnostics.nc",
     params:
-        config=lambda wc: BOXES[wc.box]["config"],
         sets=lambda wc: sets(BOXES[wc.box]),
         out=lambda wc: f"{RESULTS}/sph/boxes/{wc.box}",
     log:
@@ -147,7 +150,7 @@ rule box_run:
         f"{RESULTS}/benchmarks/box_run_{{box}}.tsv"
     threads: 2
     shell:
-        "NUMBA_NUM_THREADS={threads} hydrotools sph run {params.config} {params.sets} "
+        "NUMBA_NUM_THREADS={threads} hydrotools sph run {input.config} {params.sets} "
         "-o {params.out} --force > {log} 2>&1"
 
 
