@@ -25,25 +25,32 @@ def sedov(tmp_path, n):
     )
 
 
-def test_small_sedov_conserves_and_expands(tmp_path):
-    res, diag = sedov(tmp_path, 16)
+@pytest.fixture(scope="module")
+def sedov16(tmp_path_factory):
+    """The 16^3 lattice run to t = 0.05, shared by the tests below."""
+    return sedov(tmp_path_factory.mktemp("sedov16"), 16)
+
+
+def test_small_sedov_conserves_and_expands(sedov16):
+    res, diag = sedov16
     E = diag["total_energy"].values
+    # 0.5%: issue 4's requirement on energy with global steps (the leapfrog's O(dt^2) error)
     assert abs(E[-1] / E[0] - 1) < 5e-3
     mom = np.abs(diag[["momentum_x", "momentum_y", "momentum_z"]].to_array().values).max()
     assert mom < 1e-12
     # 16^3 smears the shell over ~2 spacings and bins are one spacing wide: peak within 20%
     assert res["shock_radius_exact"] == pytest.approx(0.34747, rel=1e-4)
     assert res["peak_radius"] == pytest.approx(0.34747, rel=0.20)
-    assert res["peak_density"] > 1.4
+    assert res["peak_density"] > 1.4  # regression floor: measured 1.59
 
 
-def test_as_good_as_swift_at_the_same_resolution(tmp_path):
+def test_as_good_as_swift_at_the_same_resolution(sedov16):
     """SWIFT (GADGET-2 scheme) 16^3 Sedov at t = 0.05 against ours, both against the exact
     solution: measured L1(rho) 0.328 (SWIFT) and 0.282 (ours), peak density 1.54 and 1.59."""
     path = shared_file("swift_sedov16_t0.05.hdf5")
     swift = compare(read_snapshot(path), "sedov")
     assert swift["time"] == pytest.approx(0.05)
-    ours, _ = sedov(tmp_path, 16)
+    ours, _ = sedov16
     assert ours["L1"]["rho"] < 1.1 * swift["L1"]["rho"]
     assert ours["peak_density"] == pytest.approx(swift["peak_density"], rel=0.15)
     # the same scheme places the smoothed shell at the same radius: measured 0.3207 (ours,
@@ -86,7 +93,7 @@ def test_sedov_64_peak_within_one_percent(sedov_32_64):
     assert res["peak_radius"] == pytest.approx(0.34747, rel=0.01)
 
 
-def test_glass_start_cures_particles_running_ahead(tmp_path):
+def test_glass_start_cures_particles_running_ahead(tmp_path, sedov16):
     """On a lattice, particles shoot ahead of the shell along lattice lines (24 of 4096 at
     16^3 beyond 1.05 R with rho > 1.5); a glass start leaves ~1 (measured)."""
     from click.testing import CliRunner
@@ -98,7 +105,7 @@ def test_glass_start_cures_particles_running_ahead(tmp_path):
         main, ["sph", "ic", "glass", "--n", "16", "--steps", "100", "-o", str(glass)]
     )
     assert r.exit_code == 0, r.output
-    lattice, _ = sedov(tmp_path / "lattice", 16)
+    lattice, _ = sedov16
     cfg = load_config(
         SPHRunConfig,
         None,
