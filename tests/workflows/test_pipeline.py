@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import xarray as xr
 import yaml
@@ -108,49 +109,86 @@ def test_schema_rejects_a_bad_value_naming_it(tmp_path):
     assert "rule " not in out  # failed before planning any job
 
 
+def shrunk(src, dst, **values):
+    """Copy the YAML config ``src`` to ``dst`` with the dotted keys of ``values`` replaced (each
+    must exist: a renamed key fails here rather than silently running the full size)."""
+    config = yaml.safe_load(src.read_text())
+    for dotted, value in values.items():
+        *parents, key = dotted.split(".")
+        node = config
+        for name in parents:
+            node = node[name]
+        assert key in node, (src, dotted)
+        node[key] = value
+    dst.write_text(yaml.safe_dump(config))
+    return dst
+
+
+# The smallest inputs that run every rule once: one redshift, one SPH run, one box, the two
+# resolutions an order needs. The physics of each command is tested where the command's code
+# is (tests/cooling, sfr, sph, grid); this proves the pipeline: every rule runs, every dataset
+# opens and describes itself, the report shows every figure, reruns replan only what changed.
 TINY = """
 results: results
 cooling:
-  config: {root}/configs/cooling.yaml
-  redshifts: [0.0, 3.0]
+  config: configs/cooling.yaml
+  redshifts: [0.0]
   uvb: [none]
   plot_nH: [1.0]
 sfr:
-  config: {root}/configs/sh03.yaml
+  config: configs/sh03.yaml
   t0_star_Gyr: [1.0, 2.1]
 sph:
   runs:
-    sod3d:
-      config: {root}/configs/sph/sod3d.yaml
-      set: [resolution=32, cross_section=16, glass_steps=20]
-    sedov3d:
-      config: {root}/configs/sph/sedov3d.yaml
-      set: [resolution=16]
     gresho2d:
-      config: {root}/configs/sph/gresho_small.yaml
+      config: configs/gresho.yaml
+      set: [resolution=12, t_end=0.02]
   sod_sweep:
-    config: {root}/configs/sph/sod1d.yaml
-    resolutions: [64, 128]
+    config: configs/sod1d.yaml
+    resolutions: [16, 32]
   boxes:
     cooling_box:
-      config: {root}/configs/sph/cooling_box.yaml
-      set: [resolution=6]
-    sf_box:
-      config: {root}/configs/sph/sf_box.yaml
-      set: [resolution=6]
-    wind_box:
-      config: {root}/configs/sph/wind_box.yaml
-      set: [resolution=8, t_end=0.05]
+      config: configs/cooling_box.yaml
+      set: [resolution=6, t_end=0.005]
 compare:
-  sod: {{grid_cells: 100, sph_resolution: 100}}
+  sod: {grid_cells: 32, sph_resolution: 32}
 """
+#: the aggregating rules are inputs of `all`, not jobs
+AGGREGATES = {"cooling_all", "sfr_all", "sph_all", "report_all"}
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
-    """The tiny config run end to end in a temporary working folder (snakemake's CLI)."""
+    """The tiny config run end to end in a temporary working folder (snakemake's CLI); its
+    configs are copies (shrunk) so that the rerun tests may touch them."""
     work = tmp_path_factory.mktemp("pipeline")
-    config = write_config(work / "tiny.yaml", TINY.format(root=ROOT))
+    configs = work / "configs"
+    configs.mkdir()
+    shipped = ROOT / "configs"
+    shrunk(
+        shipped / "cooling.yaml",
+        configs / "cooling.yaml",
+        **{
+            "table.grid.T_step_dex": 0.25,
+            "table.grid.nH_step_dex": 2.0,
+            "evolve.t_end": "0.05 Gyr",
+            "evolve.n_output": 10,
+        },
+    )
+    shrunk(
+        shipped / "sh03.yaml",
+        configs / "sh03.yaml",
+        **{
+            "eos.n_points": 12,
+            "evolve.t_end": "0.05 Gyr",
+            "evolve.n_output": 10,
+            "kennicutt.n_points": 6,
+        },
+    )
+    shrunk(shipped / "sph" / "gresho_small.yaml", configs / "gresho.yaml")
+    shrunk(shipped / "sph" / "sod1d.yaml", configs / "sod1d.yaml")
+    shrunk(shipped / "sph" / "cooling_box.yaml", configs / "cooling_box.yaml")
+    config = write_config(work / "tiny.yaml", TINY)
     r = snakemake(
         "--cores",
         "2",
@@ -162,13 +200,25 @@ def tiny_run(tmp_path_factory):
         env={"PATH": f"{BIN}:/usr/bin:/bin", "PYTHONPATH": str(ROOT)},
     )
     assert r.returncode == 0, r.stderr[-4000:]
-    return work
+    return work, r.stdout + r.stderr
+
+
+def test_tiny_pipeline_runs_every_rule(tiny_run):
+    _, log = tiny_run
+    listed = snakemake("--list-rules", cwd=ROOT)
+    assert listed.returncode == 0, listed.stderr
+    rules = {line.strip() for line in listed.stdout.splitlines() if line.strip()}
+    assert set(job_counts(log)) == rules - AGGREGATES
+    n = sum(job_counts(log).values())
+    assert f"{n} of {n} steps (100%) done" in log
 
 
 def test_tiny_pipeline_writes_datasets_and_report(tiny_run):
-    results = tiny_run / "results"
+    results = tiny_run[0] / "results"
     datasets = sorted(results.rglob("*.nc"))
-    assert len(datasets) >= 15
+    # cooling table and parcel, three SH03 datasets and two of the t0* sweep, one run, two
+    # sweep runs, one box (their diagnostics), the summary
+    assert len(datasets) == 12, datasets
     for path in datasets:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             assert ds.attrs["hydrotools_version"], path
@@ -182,55 +232,50 @@ def test_tiny_pipeline_writes_datasets_and_report(tiny_run):
     html = (results / "report.html").read_text()
     assert html.count("<img ") == len(figures)
     assert "Sod 1-D: fitted order of L1(rho)" in report
-
-
-def test_tiny_pipeline_figures_within_tolerances(tiny_run):
-    results = tiny_run / "results"
     with xr.open_dataset(results / "summary.nc", engine="h5netcdf") as s:
-        s = s.load()
-    assert list(s["resolution"].values) == [64, 128]
-    assert s["sod1d_sweep_L1_rho"].sel(resolution=64) < 0.03
-    assert s["sod1d_sweep_order_rho"] > 0.5
-    # the tolerances of the SPH tests at these sizes (tests/sph)
-    assert s["sod3d_L1_rho"] < 0.04
-    assert abs(float(s["sedov3d_radius_error"])) < 0.2
-    assert s["gresho2d_L1_v_phi"] < 0.15
-    for run in ("sod3d", "sedov3d", "gresho2d"):
-        assert s[f"{run}_energy_drift"] < 5e-3, run
-        assert s[f"{run}_momentum_drift"] < 1e-10, run
-        assert s[f"{run}_mass_drift"] < 1e-12, run
-    # boxes: the cooling box within 1% of the parcel model, star and wind masses within 3 sigma
-    assert abs(float(s["cooling_box_final_T_error"])) < 0.01
-    assert s["cooling_box_max_T_error_smooth"] < 0.01
-    assert abs(float(s["sf_box_stellar_mass_sigma"])) < 3
-    assert abs(float(s["wind_box_stellar_mass_sigma"])) < 3
-    assert abs(float(s["wind_box_wind_ratio_sigma"])) < 3
-    assert 0.12 < float(s["n_H_threshold"]) < 0.14  # SH03's n_H,th = 0.13 cm^-3
-    assert 0.3 < float(s["kennicutt_ratio"]) < 3
-    assert list(s["t0_star"].values) == [1.0, 2.1]
-    # a longer star formation timescale forms stars more slowly
-    ratio = s["kennicutt_sweep_ratio"].values
-    assert ratio[1] < ratio[0]
-    assert s["compare_sod_grid_L1_rho"] < s["compare_sod_sph_L1_rho"] < 0.05
+        assert list(s["resolution"].values) == [16, 32]
+        assert list(s["t0_star"].values) == [1.0, 2.1]
+        for name in ("gresho2d_L1_v_phi", "cooling_box_final_T_error", "compare_sod_grid_L1_rho"):
+            assert np.isfinite(s[name].values).all(), name
+        for var in s.variables.values():
+            assert var.attrs["units"] and var.attrs["long_name"]
     sweep = json.loads((results / "sfr" / "kennicutt_t0_sweep.json").read_text())
-    assert sweep["ratio_median"] == pytest.approx(list(ratio))
-    for var in s.variables.values():
-        assert var.attrs["units"] and var.attrs["long_name"]
+    assert len(sweep["ratio_median"]) == 2
 
 
-def test_changing_one_redshift_reruns_only_its_jobs(tiny_run):
+def test_finished_run_plans_nothing_and_a_new_redshift_only_its_jobs(tiny_run):
     """Nothing is planned on the finished run; a new redshift plans only its jobs and the report."""
-    config = tiny_run / "tiny.yaml"
-    r = snakemake("-n", "--configfile", str(config), "--directory", str(tiny_run), cwd=tiny_run)
+    work, _ = tiny_run
+    config = work / "tiny.yaml"
+    r = snakemake("-n", "--configfile", str(config), "--directory", str(work), cwd=work)
     assert r.returncode == 0, r.stderr
     assert "Nothing to be done" in r.stdout + r.stderr
     changed = write_config(
-        tiny_run / "changed.yaml", config.read_text().replace("[0.0, 3.0]", "[0.0, 4.0]")
+        work / "changed.yaml",
+        config.read_text().replace("redshifts: [0.0]", "redshifts: [0.0, 4.0]"),
     )
-    r = snakemake("-n", "--configfile", str(changed), "--directory", str(tiny_run), cwd=tiny_run)
+    r = snakemake("-n", "--configfile", str(changed), "--directory", str(work), cwd=work)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
     assert job_counts(out) == {"cooling_table": 1, "cooling_plot": 1, "report": 1, "all": 1}
     planned = [line.strip() for line in out.splitlines() if line.strip().startswith("output:")]
     assert any(line.endswith("cooling/table_none_z4.nc") for line in planned), planned
-    assert not any("z0" in line or "z3" in line for line in planned), planned
+    assert not any("z0" in line for line in planned), planned
+
+
+def test_touching_a_config_file_replans_only_its_dependants(tiny_run):
+    """A run's config file is an input of its rule: editing the box's config reruns the box,
+    its check and the summary and report that collect them, nothing else."""
+    work, _ = tiny_run
+    box = work / "configs" / "cooling_box.yaml"
+    box.touch()
+    r = snakemake("-n", "--configfile", str(work / "tiny.yaml"), "--directory", str(work), cwd=work)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert job_counts(out) == {
+        "box_run": 1,
+        "box_check": 1,
+        "summary": 1,
+        "report": 1,
+        "all": 1,
+    }
