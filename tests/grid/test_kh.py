@@ -118,8 +118,8 @@ def test_sph_64_growth_is_bounded_by_theory(sph_64):
 @pytest.mark.xfail(
     strict=True,
     reason="known failure of GADGET-2 SPH (the seed's 'difficulties with hydro "
-    "instabilities'): the mode does not grow at 64^2 (measured rate -0.57 against linear "
-    "theory's 2.83) and reaches only 0.36, -87% of linear theory, at 128^2 (README); the grid at "
+    "instabilities'): the mode does not grow at 64^2 (measured rate -0.61 against linear "
+    "theory's 2.83, docs/VALIDATION.md) and reaches only 0.36, -87%, at 128^2; the grid at "
     "64^2 is within 12%",
 )
 def test_sph_64_grows_the_mode_at_the_linear_rate(sph_64):
