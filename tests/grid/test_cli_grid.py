@@ -106,6 +106,10 @@ def test_compare_sod_json(tmp_path):
         assert res["seconds"] > 0
         # both runs resolve Sod: L1(rho) well below the density jump x a few elements' width
         assert 0 < res["L1"]["rho"] < 0.03
+    # the grid resolves the contact and the shock in fewer elements than SPH (README: 0.0027
+    # against 0.0065 at 200 cells / 400 particles); checked here rather than in the pipeline
+    grid, sph = (figures["results"][m]["L1"]["rho"] for m in ("grid", "sph"))
+    assert grid < sph
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
