@@ -263,12 +263,14 @@ def test_finished_run_plans_nothing_and_a_new_redshift_only_its_jobs(tiny_run):
     assert not any("z0" in line for line in planned), planned
 
 
-def test_touching_a_config_file_replans_only_its_dependants(tiny_run):
+def test_editing_a_config_file_replans_only_its_dependants(tiny_run):
     """A run's config file is an input of its rule: editing the box's config reruns the box,
-    its check and the summary and report that collect them, nothing else."""
+    its check and the summary and report that collect them, nothing else. (Snakemake >= 9
+    compares the content of a newer input with the one recorded: a bare ``touch`` replans
+    nothing, an edit does.)"""
     work, _ = tiny_run
     box = work / "configs" / "cooling_box.yaml"
-    box.touch()
+    box.write_text(box.read_text() + "# edited\n")
     r = snakemake("-n", "--configfile", str(work / "tiny.yaml"), "--directory", str(work), cwd=work)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
