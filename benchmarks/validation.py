@@ -26,8 +26,7 @@ from hydrotools.config import load_config
 from hydrotools.exact.kelvin_helmholtz import linear_growth_rate
 from hydrotools.grid.flux import FLUXES
 from hydrotools.grid.reconstruct import RECONSTRUCTIONS
-from hydrotools.io import open_dataset
-from hydrotools.io.snapshots import read_snapshot
+from hydrotools.io import open_dataset, read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
 from hydrotools.sph.simulation import run

@@ -1,4 +1,8 @@
-"""Shared data for the post-processing tests: the real SWIFT and GADGET-4 snapshots."""
+"""Shared data for the post-processing tests: the real SWIFT and GADGET-4 snapshots.
+
+They skip where ``../shared/data`` is absent, except under CI (``CI=true``), where a missing
+file fails (:func:`tests.shared_data.shared_file`).
+"""
 
 from pathlib import Path
 
@@ -22,8 +26,14 @@ def gadget4_path() -> Path:
 def glass():
     """A 16^3 glass in the unit periodic box (rho = 1, 48 neighbours) as an SPHField."""
     from hydrotools.post.estimates import SPHField
+    from hydrotools.sph.config import SchemeConfig
     from hydrotools.sph.ics import make_glass
-    from hydrotools.sph.integrate import SPHParams
+    from hydrotools.sph.particles import SPHParams
 
-    p = make_glass(16, SPHParams(dim=3, n_ngb=48.0), steps=150, seed=3)
+    p = make_glass(16, SPHParams(dim=3, scheme=SchemeConfig(n_ngb=48.0)), steps=150, seed=3)
     return SPHField(p.pos, p.H, p.mass, p.rho, np.ones(3))
+
+
+@pytest.fixture(scope="session")
+def cosmo_path() -> Path:
+    return shared_file("gadget4_cosmo_box_z1.hdf5")
