@@ -1,35 +1,25 @@
 """Shared data for the post-processing tests: the real SWIFT and GADGET-4 snapshots.
 
 They skip where ``../shared/data`` is absent, except under CI (``CI=true``), where a missing
-file fails.
+file fails (:func:`tests.shared_data.shared_file`).
 """
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-SHARED = Path(__file__).parents[3] / "shared" / "data"
-
-
-def _shared(name: str) -> Path:
-    path = SHARED / name
-    if not path.exists():
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(f"shared data file {path} is missing")
-        pytest.skip(f"shared data file {name} not available")
-    return path
+from tests.shared_data import shared_file
 
 
 @pytest.fixture(scope="session")
 def swift_path() -> Path:
-    return _shared("swift_sedov16_t0.05.hdf5")
+    return shared_file("swift_sedov16_t0.05.hdf5")
 
 
 @pytest.fixture(scope="session")
 def gadget4_path() -> Path:
-    return _shared("gadget4_sf_box_1Gyr.hdf5")
+    return shared_file("gadget4_sf_box_1Gyr.hdf5")
 
 
 @pytest.fixture(scope="session")
@@ -46,4 +36,4 @@ def glass():
 
 @pytest.fixture(scope="session")
 def cosmo_path() -> Path:
-    return _shared("gadget4_cosmo_box_z1.hdf5")
+    return shared_file("gadget4_cosmo_box_z1.hdf5")
