@@ -145,6 +145,13 @@ def relaxed_energy(u, dt, x, u_eff, t_star, A, beta):
 
 
 @numba.njit(inline="always", **_JIT)
+def sfr_per_mass(x, t_star, beta):
+    """Star formation rate per unit gas mass, rho_dot* / rho = (1 - beta) x / t* (SH03 eq. 12),
+    in the inverse unit of ``t_star``; x the cold fraction, beta the massive-star fraction."""
+    return (1.0 - beta) * x / t_star
+
+
+@numba.njit(inline="always", **_JIT)
 def cold_fraction(y: float) -> float:
     """x = 1 + 1/(2y) - sqrt(1/y + 1/(4y^2)) (SH03 eq. 18), written to stay accurate for small
     and large y: x = 2y / (1 + 2y + sqrt(1 + 4y)); 0 for y <= 0 (net heating)."""
@@ -308,7 +315,7 @@ class SH03Model:
         x, u_h, u_eff, t_star, A = (out[:, j].reshape(shape) for j in range(5))
         p = self.params
         with np.errstate(divide="ignore"):
-            sfr_per_s = (1.0 - p.beta) * x / t_star
+            sfr_per_s = sfr_per_mass.py_func(x, t_star, p.beta)
         return {
             "x_cold": x,
             "u_hot": u_h,

@@ -7,8 +7,7 @@ from typing import Any
 import numpy as np
 
 from hydrotools.errors import InputError
-from hydrotools.exact import SedovSolution, solve_riemann
-from hydrotools.sph.ics import gresho_state
+from hydrotools.exact import SedovSolution, gresho_state, solve_riemann
 
 PROBLEMS = ("sod", "sedov", "gresho")
 

@@ -28,7 +28,7 @@ from hydrotools.sph import ics, schemes
 from hydrotools.sph.config import SchemeConfig, SPHRunConfig
 from hydrotools.sph.particles import Particles, SPHParams
 from hydrotools.sph.step import compute_forces, conserved, courant_step, kdk_step, sort_by_cell
-from hydrotools.sph.subgrid import SFR, WIND_UNTIL, X_COLD, Stars, Subgrid
+from hydrotools.sph.subgrid import SFR, WIND_UNTIL, X_COLD, Stars, Subgrid, equilibrium_state
 from hydrotools.sph.timebins import advance
 from hydrotools.units import UnitSystem
 
@@ -83,11 +83,8 @@ def box_state(cfg: SPHRunConfig) -> tuple[float, float]:
     """Density and specific energy [internal units] of the uniform box: n_H = ``box_nH``
     and equilibrium gas at ``box_T`` (mu of the run's cooling model)."""
     units = cfg.units.system()
-    ph = cfg.physics
-    model = ph.gas.cooling()
-    rho = cfg.box_nH * M_PROTON / ph.gas.hydrogen_fraction / units.density
-    u = float(model.internal_energy(cfg.box_nH, cfg.box_T)) / units.specific_energy
-    return rho, u
+    rho, u = equilibrium_state(cfg.physics, cfg.box_nH, cfg.box_T)
+    return rho / units.density, u / units.specific_energy
 
 
 def gas_particle_mass(cfg: SPHRunConfig) -> float:

@@ -57,7 +57,15 @@ from hydrotools.cooling.evolve import cool_isochoric_with, cooling_time
 from hydrotools.cooling.tables import CoolingTableLookup
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset
-from hydrotools.sfr.sh03 import N_S, S_BETA, S_RHOTH, SH03Model, effective_state, relaxed_energy
+from hydrotools.sfr.sh03 import (
+    N_S,
+    S_BETA,
+    S_RHOTH,
+    SH03Model,
+    effective_state,
+    relaxed_energy,
+    sfr_per_mass,
+)
 from hydrotools.sfr.winds import wind_launch_probability, wind_speed
 from hydrotools.sph import schemes
 from hydrotools.sph.config import PhysicsConfig
@@ -96,13 +104,11 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
 
     Returns
     -------
-    (n_failed, n_floor) : tuple of int
-        Particles whose cooling solve failed, and those that hit the table's temperature
-        floor or ceiling.
+    int
+        Particles whose cooling or SH03 solve failed.
     """
     n = u.size
     failed = np.zeros(n, dtype=np.int64)
-    floor = np.zeros(n, dtype=np.int64)
     for i in numba.prange(n):
         out_x[i] = 0.0
         out_rate[i] = 0.0
@@ -114,16 +120,23 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
             if st != 0:
                 failed[i] = 1
             out_x[i] = x
-            out_rate[i] = (1.0 - s[S_BETA]) * x / t_star
+            out_rate[i] = sfr_per_mass(x, t_star, s[S_BETA])
             out_u[i] = relaxed_energy(u[i], dt, x, u_eff, t_star, A, s[S_BETA])
         elif cooling:
             u_new, _, st = cool_isochoric_with(u[i], rho[i], dt, table, params, lookup)
             out_u[i] = u_new
             if st < 0:
                 failed[i] = 1
-            elif st > 0:
-                floor[i] = 1
-    return failed.sum(), floor.sum()
+    return failed.sum()
+
+
+def equilibrium_state(physics: PhysicsConfig, nH: float, T: float) -> tuple[float, float]:
+    """Density [g cm^-3] and specific energy [erg g^-1] of the run's gas at hydrogen density
+    ``nH`` [cm^-3] and temperature ``T`` [K]: rho = n_H m_p / X, u = 3/2 k T / (mu m_p) with
+    the mu of the Katz96 ionisation equilibrium of ``physics.gas``."""
+    gas = physics.gas
+    rho = nH * M_PROTON / gas.hydrogen_fraction
+    return rho, float(gas.cooling().internal_energy(nH, T))
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -335,7 +348,7 @@ class Subgrid:
         if self.cfg.cooling == "table":
             rep.off_table = self._check_table_range(rho, active)
         u_new, x, rate = np.empty(p.n), np.empty(p.n), np.empty(p.n)
-        failed, _ = gas_step(
+        failed = gas_step(
             u,
             rho,
             dt_s,

@@ -32,20 +32,21 @@ def test_align_starts_steps_on_multiples_of_their_length():
 
 def test_sod_1d_individual_steps_match_global(tmp_path):
     """Sod 1-D, 100 per unit length: the same L1(rho) as global steps to 5% (measured 0.6%),
-    total energy to 0.5% (3e-4 measured: the step lengths are powers of two of the Courant
+    total energy to 5e-4 (3.2e-4 measured: the step lengths are powers of two of the Courant
     step, so the integration error is of the same order as with global steps)."""
     glob, _ = _run(tmp_path, "configs/sph/sod1d.yaml", "global", "resolution=100")
     ind, diag = _run(tmp_path, "configs/sph/sod1d.yaml", "individual", "resolution=100")
     assert ind["L1"]["rho"] == pytest.approx(glob["L1"]["rho"], rel=0.05)
     E = diag["total_energy"].values
-    assert abs(E[-1] / E[0] - 1) < 5e-3
+    # regression ceiling, ~1.6x the measured 3.18e-4 (deterministic: fixed-order sums)
+    assert abs(E[-1] / E[0] - 1) < 5e-4
 
 
 def test_sedov_individual_steps_do_less_work(tmp_path):
     """Sedov 16^3: the cold gas ahead of the blast takes long steps (woken by the limiter as
-    the shock nears), so far fewer particle-updates than global steps (measured 0.4x at 32^3
-    in wall time); the peak within 3% of the global run's, energy to 1.5% (0.7% measured at
-    32^3; global steps: 0.34%)."""
+    the shock nears), so far fewer particle-updates than global steps (measured 0.33x here,
+    0.4x at 32^3 in wall time); the peak within 3% of the global run's, energy to 0.7% (0.47%
+    measured at 16^3, 0.7% at 32^3; global steps: 0.24% and 0.34%)."""
     glob, gd = _run(tmp_path, "configs/sph/sedov3d.yaml", "global", "resolution=16")
     ind, idg = _run(tmp_path, "configs/sph/sedov3d.yaml", "individual", "resolution=16")
     work_g = float(gd["particle_updates"].sum())
@@ -54,7 +55,8 @@ def test_sedov_individual_steps_do_less_work(tmp_path):
     assert ind["peak_radius"] == pytest.approx(glob["peak_radius"], rel=0.03)
     assert ind["peak_density"] == pytest.approx(glob["peak_density"], rel=0.1)
     E = idg["total_energy"].values
-    assert abs(E[-1] / E[0] - 1) < 1.5e-2
+    # regression ceiling, 1.5x the measured 4.72e-3 at 16^3 (global steps: 2.43e-3)
+    assert abs(E[-1] / E[0] - 1) < 7e-3
 
 
 def test_resume_with_individual_steps(tmp_path):
