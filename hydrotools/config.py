@@ -218,6 +218,21 @@ def _convert(tp: Any, value: Any, unit: str | None, path: str) -> Any:
     raise TypeError(f"unsupported config type {tp!r} at {path}")  # a bug in a schema
 
 
+def _nested_keys(cls: type, key: str, prefix: str = "") -> list[str]:
+    """Dotted paths of the fields named ``key`` in the sections nested inside ``cls`` (where
+    a key of an older config now lives, e.g. ``hydrogen_fraction`` -> ``gas.hydrogen_fraction``)."""
+    hints = typing.get_type_hints(cls)
+    found = []
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        if dataclasses.is_dataclass(tp):
+            sub = _join(prefix, f.name)
+            if any(g.name == key for g in dataclasses.fields(tp)):
+                found.append(_join(sub, key))
+            found += _nested_keys(tp, key, sub)
+    return found
+
+
 def build(cls: type[T], data: Mapping[str, Any], path: str = "") -> T:
     """Build config dataclass ``cls`` from a mapping, validating every entry.
 
@@ -229,8 +244,11 @@ def build(cls: type[T], data: Mapping[str, Any], path: str = "") -> T:
     names = {f.name: f for f in dataclasses.fields(cls)}
     for key in data:
         if key not in names:
+            moved = [_join(path, k) for k in _nested_keys(cls, str(key))]
+            hint = f"; did you mean {' or '.join(moved)}?" if moved else ""
             raise ConfigError(
-                _join(path, str(key)), f"unknown key (known keys: {', '.join(sorted(names))})"
+                _join(path, str(key)),
+                f"unknown key (known keys: {', '.join(sorted(names))}){hint}",
             )
     hints = typing.get_type_hints(cls)
     kwargs = {}

@@ -77,6 +77,29 @@ def test_overrides_are_validated_the_same_way():
     assert cfg.table.redshifts == (0.0, 2.0) and cfg.evolve.T0 == 3e5
 
 
+@pytest.mark.parametrize(
+    ("cls", "override", "hint"),
+    [
+        ("cooling", "hydrogen_fraction=0.7", "did you mean gas.hydrogen_fraction?"),
+        ("sph", "physics.uvb=katz96", "did you mean physics.gas.uvb?"),
+        ("grid", "cfl=0.5", "did you mean scheme.cfl?"),
+    ],
+)
+def test_a_key_that_moved_into_a_section_is_pointed_to(cls, override, hint):
+    """A key of an older config that now lives in a nested section (the shared gas section,
+    the grid's scheme) is refused with the path where it lives now."""
+    from hydrotools.grid.config import GridRunConfig
+    from hydrotools.sph.config import SPHRunConfig
+
+    root = {"cooling": CoolingConfig, "sph": SPHRunConfig, "grid": GridRunConfig}[cls]
+    with pytest.raises(ConfigError) as info:
+        load_config(root, None, [override])
+    assert info.value.why.endswith(hint)
+    with pytest.raises(ConfigError) as info:
+        load_config(root, None, ["no_such_key=1"])
+    assert "did you mean" not in info.value.why
+
+
 def test_override_wins_over_file(tmp_path):
     cfg = load_config(CoolingConfig, write(tmp_path, "gas:\n  uvb: katz96\n"), ["gas.uvb=treecool"])
     assert cfg.gas.uvb == "treecool"
