@@ -26,9 +26,9 @@ from hydrotools.io import read_snapshot, write_snapshot
 from hydrotools.runloop import DiagnosticsLayout, OutputFormat, run_loop
 from hydrotools.sph import ics, schemes
 from hydrotools.sph.config import SchemeConfig, SPHRunConfig
-from hydrotools.sph.particles import Particles, SPHParams
+from hydrotools.sph.particles import DECOUPLED_UNTIL, Particles, SPHParams
 from hydrotools.sph.step import compute_forces, conserved, courant_step, kdk_step, sort_by_cell
-from hydrotools.sph.subgrid import SFR, WIND_UNTIL, X_COLD, Stars, Subgrid, equilibrium_state
+from hydrotools.sph.subgrid import SFR, X_COLD, Stars, Subgrid, equilibrium_state
 from hydrotools.sph.timebins import advance
 from hydrotools.units import UnitSystem
 
@@ -117,8 +117,8 @@ def _gas(p: Particles, prm: SPHParams, units: UnitSystem) -> dict[str, np.ndarra
     if SFR in p.extra:  # subgrid state (GADGET-4's StarFormationRate is in Msun/yr)
         out["StarFormationRate"] = p.extra[SFR] * units.mass / units.time * YEAR / M_SUN
         out["ColdGasFraction"] = p.extra[X_COLD]
-    if WIND_UNTIL in p.extra:
-        out["WindDecoupledUntil"] = p.extra[WIND_UNTIL]
+    if DECOUPLED_UNTIL in p.extra:
+        out["WindDecoupledUntil"] = p.extra[DECOUPLED_UNTIL]
     return out
 
 
@@ -161,7 +161,7 @@ def particles_from_snapshot(snap: dict, prm: SPHParams) -> Particles:
         p.div_v = np.array(g["VelocityDivergence"], dtype=float)
         scheme.read_force_state(p, g)
     if "WindDecoupledUntil" in g:
-        p.extra[WIND_UNTIL] = np.array(g["WindDecoupledUntil"], dtype=float)
+        p.extra[DECOUPLED_UNTIL] = np.array(g["WindDecoupledUntil"], dtype=float)
     return p
 
 

@@ -74,10 +74,10 @@ from hydrotools.units import UnitSystem
 
 _JIT = {"cache": True, "nogil": True}
 
-#: the subgrid state per gas particle, in :attr:`Particles.extra`: the time until which a wind
-#: particle stays hydrodynamically decoupled (absent: no winds yet), the star formation rate
-#: [internal mass / time] and the SH03 cold gas fraction (absent before the first step)
-WIND_UNTIL = DECOUPLED_UNTIL
+#: the subgrid state per gas particle, in :attr:`Particles.extra` beside the engine's
+#: ``DECOUPLED_UNTIL`` (the time until which a wind particle stays hydrodynamically decoupled;
+#: absent: no winds yet): the star formation rate [internal mass / time] and the SH03 cold gas
+#: fraction (absent before the first step)
 SFR = "sfr"
 X_COLD = "x_cold"
 
@@ -339,8 +339,8 @@ class Subgrid:
         Returns the step's :class:`StepReport` and the next free particle ID.
         """
         rep = StepReport()
-        if WIND_UNTIL not in p.extra:
-            p.extra[WIND_UNTIL] = np.full(p.n, -np.inf)
+        if DECOUPLED_UNTIL not in p.extra:
+            p.extra[DECOUPLED_UNTIL] = np.full(p.n, -np.inf)
         self._recouple(p)
         active = self._coupled(p)
         rho, u = self._cgs(p, prm)
@@ -448,7 +448,7 @@ class Subgrid:
         direction /= np.linalg.norm(direction, axis=1, keepdims=True)
         p.vel[k] += self.v_wind * direction
         travel = self.cfg.wind_free_travel * KPC / self.units.length
-        p.extra[WIND_UNTIL][k] = p.time + travel / self.v_wind
+        p.extra[DECOUPLED_UNTIL][k] = p.time + travel / self.v_wind
         rep.wind_mass = float(p.mass[k].sum())
         rep.n_winds = int(k.size)
 
@@ -458,4 +458,4 @@ class Subgrid:
         if dec is None or self.sh03 is None or p.rho is None:
             return
         low = dec & (p.rho * self.units.density < self.cfg.wind_recouple_density * self.s[S_RHOTH])
-        p.extra[WIND_UNTIL][low] = -np.inf
+        p.extra[DECOUPLED_UNTIL][low] = -np.inf

@@ -18,9 +18,10 @@ from hydrotools.io import read_snapshot
 from hydrotools.io.datasets import open_dataset, write_dataset
 from hydrotools.sph.boxes import box_checks
 from hydrotools.sph.config import SPHRunConfig
+from hydrotools.sph.particles import DECOUPLED_UNTIL
 from hydrotools.sph.simulation import gas_particle_mass, initial_conditions, run, scheme_params
 from hydrotools.sph.step import compute_forces
-from hydrotools.sph.subgrid import WIND_UNTIL, Stars, Subgrid
+from hydrotools.sph.subgrid import Stars, Subgrid
 
 COOLING_BOX = {
     "problem": "box",
@@ -216,8 +217,8 @@ def test_winds_leave_at_v_w_and_decouple():
         before = dict(zip(p.ids.tolist(), p.vel.copy(), strict=True))
         rep, _ = sub.apply(p, stars, prm, 0.01, 10**6 + 100 * k)
         if rep.n_winds:
-            new = p.extra[WIND_UNTIL] > p.time
-            for i in np.nonzero(new & (p.extra[WIND_UNTIL] > p.time + 0.009))[0]:
+            new = p.extra[DECOUPLED_UNTIL] > p.time
+            for i in np.nonzero(new & (p.extra[DECOUPLED_UNTIL] > p.time + 0.009))[0]:
                 dv = np.linalg.norm(p.vel[i] - before[int(p.ids[i])])
                 assert dv == pytest.approx(sub.v_wind, rel=1e-12)
                 launched += 1
@@ -228,7 +229,7 @@ def test_winds_leave_at_v_w_and_decouple():
     compute_forces(p, prm)
     assert np.all(p.acc[dec] == 0.0) and np.all(p.dthermal[dec] == 0.0)
     rho_with = p.rho.copy()
-    p.extra[WIND_UNTIL][:] = -np.inf
+    p.extra[DECOUPLED_UNTIL][:] = -np.inf
     compute_forces(p, prm)
     assert np.all(rho_with[~dec] <= p.rho[~dec] * (1 + 1e-12))  # winds no longer missing
     assert np.any(rho_with[~dec] < p.rho[~dec] * (1 - 1e-6))
