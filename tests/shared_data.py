@@ -1,8 +1,9 @@
-"""The cross-code reference files of ``../shared/data`` (SWIFT and GADGET-4 snapshots).
+"""The cross-code reference files: SWIFT and GADGET-4 snapshots.
 
-A checkout without them skips the tests that compare against the other codes; under CI
-(``CI=true`` in the environment, as CI services set it) a missing file fails the test, so
-that a CI run cannot pass by comparing against nothing.
+The two small ones are shipped in ``tests/data`` (see its README), so every clone runs the
+tests that compare against them; the others are looked up in ``../shared/data``. A checkout
+without a file skips its tests; under CI (``CI=true`` in the environment, as CI services set
+it) a missing file fails the test, so that a CI run cannot pass by comparing against nothing.
 """
 
 import os
@@ -10,15 +11,18 @@ from pathlib import Path
 
 import pytest
 
+SHIPPED = Path(__file__).parent / "data"
 SHARED = Path(__file__).parents[2] / "shared" / "data"
 
 
 def shared_file(name: str) -> Path:
-    """The path of ``name`` in the shared data; skip (fail under ``CI=true``) when absent."""
-    path = SHARED / name
-    if not path.exists():
-        why = f"shared reference file {path} not available"
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(f"{why} (CI=true: cross-code checks must run)")
-        pytest.skip(why)
-    return path
+    """The path of ``name`` in ``tests/data``, else in the shared data; skip (fail under
+    ``CI=true``) when it is in neither."""
+    for folder in (SHIPPED, SHARED):
+        path = folder / name
+        if path.exists():
+            return path
+    why = f"reference file {name} is neither in {SHIPPED} nor in {SHARED}"
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(f"{why} (CI=true: cross-code checks must run)")
+    pytest.skip(why)
