@@ -173,7 +173,7 @@ def test_evolve(tmp_path):
         "treecool",
         "-o",
         out,
-        "--plot",
+        "--png",
         png,
     )
     assert r.exit_code == 0, r.output
@@ -269,7 +269,7 @@ def test_sph_box_run_and_plot_box(tmp_path):
     assert "sph box 3-D" in r.output  # the progress bar's label (no bar without a terminal)
     assert f"wrote 1 snapshots and diagnostics.nc to {out} (t = 0.02, " in r.output
     png = tmp_path / "sf.png"
-    r = run("sph", "plot-box", out / "diagnostics.nc", "-o", png, "--json")
+    r = run("sph", "plot-box", out / "diagnostics.nc", "--png", png, "--json")
     assert r.exit_code == 0, r.output
     checks = json.loads(r.stdout)
     assert {"stellar_mass_sigma", "expected_star_particles"} <= set(checks)

@@ -79,6 +79,41 @@ def output_options(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+def png_option(what: str, deprecated: tuple[str, ...] = ()) -> Callable[..., Any]:
+    """Add ``--png PATH``, an optional figure of ``what`` beside what the command prints or
+    writes with ``-o``: the one figure option of every command (``-o`` is always the file or
+    folder a command exists to write). ``deprecated`` names (``--plot``, a figure's old ``-o``)
+    still work as hidden aliases for one release, with a warning on stderr."""
+
+    def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            old = kwargs.pop("png_deprecated", None)
+            if kwargs.get("png") is None:
+                kwargs["png"] = old
+            return func(*args, **kwargs)
+
+        wrapper = click.option(
+            "--png",
+            type=click.Path(dir_okay=False, path_type=Path),
+            default=None,
+            help=f"Also draw {what} into this PNG file.",
+        )(wrapper)
+        if deprecated:
+            wrapper = click.option(
+                *deprecated,
+                "png_deprecated",
+                type=click.Path(dir_okay=False, path_type=Path),
+                default=None,
+                hidden=True,
+                deprecated="use --png",
+                help="Deprecated name of --png.",
+            )(wrapper)
+        return wrapper
+
+    return decorate
+
+
 def prepare_run_folder(
     out: Path, pattern: str, what: str, resume: bool, force: bool, also: tuple[str, ...] = ()
 ) -> None:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import click
 
+from hydrotools.cli.common import png_option
 from hydrotools.compare import METHODS, PROBLEMS, compare, summary
 from hydrotools.errors import InputError
 from hydrotools.io import check_output
@@ -32,16 +32,10 @@ from hydrotools.io import check_output
     default=None,
     help="SPH particles per unit length (default: 400 for sod, 64 for kh).",
 )
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Write a comparison figure (PNG).",
-)
+@png_option("the methods against the reference", deprecated=("-o", "--output"))
 @click.option("--force", is_flag=True, help="Overwrite the figure if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
-def compare_cmd(problem, methods, grid_cells, sph_resolution, output, force, as_json):
+def compare_cmd(problem, methods, grid_cells, sph_resolution, png, force, as_json):
     """Run the methods on PROBLEM against the exact (sod) or linear (kh) solution.
 
     sod: L1 norms of rho, v and P at t = 0.2; kh: the growth rate of the seeded mode against
@@ -50,8 +44,8 @@ def compare_cmd(problem, methods, grid_cells, sph_resolution, output, force, as_
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
     if not chosen:
         raise InputError("--methods names no method")
-    if output is not None:
-        check_output(output, force)
+    if png is not None:
+        check_output(png, force)
     result = compare(problem, chosen, grid=grid_cells, sph=sph_resolution)
     figures = summary(result)
     if as_json:
@@ -73,8 +67,8 @@ def compare_cmd(problem, methods, grid_cells, sph_resolution, output, force, as_
             )
             if "floors" in r:
                 click.echo(f"    floors and fallbacks: {r['floors']}")
-    if output is not None:
+    if png is not None:
         from hydrotools.plotting import plot_method_comparison
 
-        plot_method_comparison(result, output)
-        click.echo(f"wrote {output}", err=as_json)
+        plot_method_comparison(result, png)
+        click.echo(f"wrote {png}", err=as_json)

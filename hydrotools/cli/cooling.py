@@ -14,6 +14,7 @@ from hydrotools.cli.common import (
     config_options,
     load,
     output_options,
+    png_option,
 )
 from hydrotools.config import describe, parse_quantity
 from hydrotools.constants import YEAR
@@ -131,15 +132,9 @@ def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
 @click.option("--t-end", "t_end", default=None, help='End time, e.g. "1e9 yr" or 1e9yr [yr].')
 @click.option("--redshift", default=None, help="Redshift; sets gas.redshift.")
 @click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
-@click.option(
-    "--plot",
-    "plot_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Also write T(t) as a PNG.",
-)
+@png_option("T(t)", deprecated=("--plot",))
 @output_options
-def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, output, force):
+def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, png, output, force):
     """Cool a parcel at fixed density (implicit backward Euler) and write T(t), u(t)."""
     extra = [
         f"evolve.{key}={value}"
@@ -153,8 +148,8 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
     ]
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
     check_output(output, force)
-    if plot_path is not None:
-        check_output(plot_path, force)
+    if png is not None:
+        check_output(png, force)
     ev = cfg.evolve
     model = cfg.model()
     ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
@@ -163,11 +158,11 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
         f"wrote {output}: T from {ev.T0:.4g} K to {float(ds['T'][-1]):.4g} K "
         f"in {ev.t_end:.4g} yr ({ds.attrs['steps']} steps)"
     )
-    if plot_path is not None:
+    if png is not None:
         from hydrotools.plotting import plot_parcel  # matplotlib only when plotting
 
-        plot_parcel(ds, plot_path)
-        click.echo(f"wrote {plot_path}")
+        plot_parcel(ds, png)
+        click.echo(f"wrote {png}")
 
 
 @cooling.command("plot")

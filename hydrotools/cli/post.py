@@ -16,7 +16,13 @@ from typing import Any
 import click
 import numpy as np
 
-from hydrotools.cli.common import command_line, config_options, load, output_options
+from hydrotools.cli.common import (
+    command_line,
+    config_options,
+    load,
+    output_options,
+    png_option,
+)
 from hydrotools.config import describe
 from hydrotools.io import add_to_copy, check_output, open_dataset, open_snapshot, write_dataset
 from hydrotools.io.readers import PARTICLE_TYPES, UNIT_KEYS, Snapshot
@@ -68,12 +74,7 @@ TYPE = click.option(
 
 def _outputs(func: Callable[..., Any]) -> Callable[..., Any]:
     func = click.option("--force", is_flag=True, help="Overwrite existing outputs.")(func)
-    func = click.option(
-        "--png",
-        type=click.Path(dir_okay=False, path_type=Path),
-        default=None,
-        help="Also draw a figure (PNG).",
-    )(func)
+    func = png_option("the result")(func)
     return click.option(
         "-o",
         "--output",

@@ -7,7 +7,13 @@ from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import command_line, load, prepare_run_folder, run_progress
+from hydrotools.cli.common import (
+    command_line,
+    load,
+    png_option,
+    prepare_run_folder,
+    run_progress,
+)
 from hydrotools.errors import InputError
 from hydrotools.io import check_output, read_snapshot
 from hydrotools.sph.config import SPHRunConfig
@@ -59,22 +65,22 @@ def run_cmd(config_path, output, overrides, resume, force):
 @sph.command("compare")
 @click.argument("snapshot", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
-    "--problem", type=click.Choice(PROBLEMS), required=True, help="Exact solution to compare with."
-)
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
+    "--problem",
+    type=click.Choice(PROBLEMS),
     default=None,
-    help="Write a profile plot (PNG).",
+    help="Exact solution to compare with (default: the problem stored in the snapshot).",
 )
-@click.option("--force", is_flag=True, help="Overwrite the plot if it exists.")
+@png_option("the profiles against the exact solution", deprecated=("-o", "--output"))
+@click.option("--force", is_flag=True, help="Overwrite the figure if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
-def compare_cmd(snapshot, problem, output, force, as_json):
+def compare_cmd(snapshot, problem, png, force, as_json):
     """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
-    if output is not None:
-        check_output(output, force)
-    result = compare(read_snapshot(snapshot), problem)
+    if png is not None:
+        check_output(png, force)
+    snap = read_snapshot(snapshot)
+    if problem is None:
+        problem = snapshot_problem(snap, snapshot)
+    result = compare(snap, problem)
     figures = summary(result)
     if as_json:
         click.echo(json.dumps(figures, indent=2))
@@ -86,31 +92,41 @@ def compare_cmd(snapshot, problem, output, force, as_json):
         for k, v in figures.items():
             if k not in ("L1", "problem", "time"):
                 click.echo(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
-    if output is not None:
+    if png is not None:
         from hydrotools.plotting import plot_sph_profiles
 
-        plot_sph_profiles(result, output)
-        click.echo(f"wrote {output}", err=as_json)  # keep stdout pure JSON with --json
+        plot_sph_profiles(result, png)
+        click.echo(f"wrote {png}", err=as_json)  # keep stdout pure JSON with --json
+
+
+def snapshot_problem(snap: dict, path: Path) -> str:
+    """The test problem a hydrotools snapshot stores in its parameters, if it has an exact
+    solution; otherwise an error asking for --problem."""
+    stored = snap["parameters"].get("problem")
+    if stored in PROBLEMS:
+        return stored
+    why = (
+        f"its problem {stored!r} has no exact solution here"
+        if stored
+        else "it stores no hydrotools problem"
+    )
+    raise InputError(f"{path}: {why}; pass --problem ({', '.join(PROBLEMS)})")
 
 
 @sph.command("plot-box")
 @click.argument("diagnostics", type=click.Path(dir_okay=False, path_type=Path))
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Write the plot (PNG): T(t) against the parcel model, or M*(t) against the rate.",
+@png_option(
+    "T(t) against the parcel model, or M*(t) against the rate,", deprecated=("-o", "--output")
 )
 @click.option("--force", is_flag=True, help="Overwrite the plot if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the check numbers as JSON.")
-def plot_box_cmd(diagnostics, output, force, as_json):
+def plot_box_cmd(diagnostics, png, force, as_json):
     """Check a subgrid test box (its DIAGNOSTICS.nc) against the stand-alone model."""
     from hydrotools.io.datasets import open_dataset
     from hydrotools.sph.boxes import box_checks, cooling_reference, run_config
 
-    if output is not None:
-        check_output(output, force)
+    if png is not None:
+        check_output(png, force)
     if not diagnostics.is_file():
         raise InputError(f"diagnostics file {diagnostics} does not exist")
     ds = open_dataset(diagnostics)
@@ -120,13 +136,13 @@ def plot_box_cmd(diagnostics, output, force, as_json):
     else:
         for k, v in checks.items():
             click.echo(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
-    if output is not None:
+    if png is not None:
         from hydrotools.plotting import plot_box
 
         cfg = run_config(ds)
         ref = cooling_reference(ds, cfg) if cfg.physics.star_formation == "none" else None
-        plot_box(ds, ref, checks, output)
-        click.echo(f"wrote {output}", err=as_json)
+        plot_box(ds, ref, checks, png)
+        click.echo(f"wrote {png}", err=as_json)
 
 
 @sph.group("ic")

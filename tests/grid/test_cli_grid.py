@@ -124,7 +124,7 @@ def test_negative_initial_pressure_from_a_wave(tmp_path):
 def test_compare_sod_json(tmp_path):
     png = tmp_path / "sod.png"
     r = run("compare", "sod", "--methods", "grid,sph", "--grid-cells", "100",
-            "--sph-resolution", "100", "--json", "-o", png)  # fmt: skip
+            "--sph-resolution", "100", "--json", "--png", png)  # fmt: skip
     assert r.exit_code == 0, r.output
     figures = json.loads(r.stdout)
     assert set(figures["results"]) == {"grid", "sph"}

@@ -1,11 +1,14 @@
 """SPH runs as a user starts them: snapshots (read back, by yt), diagnostics, resume, errors."""
 
+import json
+
 import numpy as np
 import pytest
 import xarray as xr
 from click.testing import CliRunner
 
 from hydrotools.cli import main
+from hydrotools.cli.sph import snapshot_problem
 from hydrotools.config import load_config
 from hydrotools.errors import InputError
 from hydrotools.io import open_dataset, read_snapshot
@@ -13,6 +16,7 @@ from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import compare
 from hydrotools.sph.particles import Particles, SPHParams
 from hydrotools.sph.simulation import run
+from tests.shared_data import shared_file
 
 SOD = ["resolution=100", "t_end=0.1", "n_snapshots=2", "scheme.n_ngb=5"]
 
@@ -133,11 +137,36 @@ def test_compare_reports_l1(tmp_path):
         "--problem",
         "sod",
         "--json",
-        "-o",
+        "--png",
         tmp_path / "p.png",
     )
     assert r.exit_code == 0 and '"rho"' in r.output
     assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+    # without --problem, the problem stored in the snapshot's parameters
+    r = cli("sph", "compare", tmp_path / "snapshot_000.hdf5", "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["problem"] == "sod"
+    assert json.loads(r.stdout)["L1"] == res["L1"]
+    # the old figure option still works for one release, with a warning
+    r = cli("sph", "compare", tmp_path / "snapshot_000.hdf5", "-o", tmp_path / "old.png")
+    assert r.exit_code == 0 and "deprecated" in r.stderr
+    assert (tmp_path / "old.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_compare_without_problem_needs_one_the_snapshot_names(tmp_path):
+    """A snapshot of another code, or of a problem without an exact solution, asks for
+    --problem instead of guessing."""
+    r = cli("sph", "compare", shared_file("swift_sedov16_t0.05.hdf5"))
+    assert r.exit_code == 2
+    assert "it stores no hydrotools problem; pass --problem (sod, sedov, gresho)" in r.output
+    assert (
+        cli(
+            "sph", "compare", shared_file("swift_sedov16_t0.05.hdf5"), "--problem", "sedov"
+        ).exit_code
+        == 0
+    )
+    with pytest.raises(InputError, match="its problem 'box' has no exact solution here"):
+        snapshot_problem({"parameters": {"problem": "box"}}, tmp_path / "s.hdf5")
 
 
 def test_cli_run_refuses_to_clobber_and_resumes(tmp_path):

@@ -58,4 +58,4 @@ rule cooling_parcel:
         f"{RESULTS}/benchmarks/cooling_parcel_{{uvb}}.tsv"
     shell:
         "hydrotools cooling evolve --config {input.config} --uvb {wildcards.uvb} "
-        "-o {output.nc} --plot {output.png} --force > {log} 2>&1"
+        "-o {output.nc} --png {output.png} --force > {log} 2>&1"

@@ -82,7 +82,7 @@ rule sph_compare:
         f"{RESULTS}/logs/sph_compare_{{name}}.log",
     shell:
         "hydrotools sph compare {params.snapshot} --problem {params.kind} --json "
-        "-o {output.png} --force > {output.json} 2> {log}"
+        "--png {output.png} --force > {output.json} 2> {log}"
 
 
 rule sod_sweep_run:
@@ -115,7 +115,7 @@ rule sod_sweep_compare:
         f"{RESULTS}/logs/sod_sweep_compare_res{{resolution}}.log",
     shell:
         "hydrotools sph compare {params.snapshot} --problem sod --json "
-        "-o {output.png} --force > {output.json} 2> {log}"
+        "--png {output.png} --force > {output.json} 2> {log}"
 
 
 rule sod_convergence:
@@ -163,7 +163,7 @@ rule box_check:
     log:
         f"{RESULTS}/logs/box_check_{{box}}.log",
     shell:
-        "hydrotools sph plot-box {input} --json -o {output.png} --force "
+        "hydrotools sph plot-box {input} --json --png {output.png} --force "
         "> {output.json} 2> {log}"
 
 
@@ -182,4 +182,4 @@ rule compare_sod:
     shell:
         "NUMBA_NUM_THREADS={threads} hydrotools compare sod --methods sph,grid "
         "--grid-cells {params.grid} --sph-resolution {params.sph} --json "
-        "-o {output.png} --force > {output.json} 2> {log}"
+        "--png {output.png} --force > {output.json} 2> {log}"
