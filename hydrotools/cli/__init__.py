@@ -18,6 +18,7 @@ import click
 from hydrotools._version import __version__
 from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.cli.compare import compare_cmd
+from hydrotools.cli.configs import configs
 from hydrotools.cli.cooling import cooling
 from hydrotools.cli.grid import grid
 from hydrotools.cli.post import post
@@ -39,6 +40,7 @@ def main() -> None:
 
 
 main.add_command(compare_cmd)
+main.add_command(configs)
 main.add_command(cooling)
 main.add_command(grid)
 main.add_command(post)

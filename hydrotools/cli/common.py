@@ -14,6 +14,7 @@ import click
 
 from hydrotools.config import load_config
 from hydrotools.errors import ConvergenceError, InputError
+from hydrotools.shipped import find_config
 
 T = TypeVar("T")
 
@@ -45,7 +46,8 @@ def config_options(func: Callable[..., Any]) -> Callable[..., Any]:
         "config_path",
         type=click.Path(dir_okay=False, path_type=Path),
         default=None,
-        help="YAML config file (defaults apply to keys it leaves out).",
+        help="YAML config file, or a shipped one by name (hydrotools configs list); defaults "
+        "apply to keys it leaves out.",
     )
     @click.option(
         "--set",
@@ -152,9 +154,10 @@ def run_progress(label: str, t_end: float) -> Iterator[Callable[[int, float, flo
 
 
 def load(cls: type[T], config_path: Path | None, overrides: tuple[str, ...]) -> T:
-    """Load a config; errors (``InputError``) exit with 2 through :class:`HydrotoolsGroup`."""
-    if config_path is not None and not config_path.is_file():
-        raise InputError(f"config file {config_path} does not exist")
+    """Load a config (a file, or a shipped defaults file by name: ``--config sh03``); errors
+    (``InputError``) exit with 2 through :class:`HydrotoolsGroup`."""
+    if config_path is not None:
+        config_path = find_config(config_path)
     return load_config(cls, config_path, overrides)
 
 

@@ -9,6 +9,7 @@ import click
 from hydrotools.cli.common import command_line, load, prepare_run_folder, run_progress
 from hydrotools.grid.config import GridRunConfig
 from hydrotools.grid.simulation import floor_report, run
+from hydrotools.shipped import find_config
 
 
 @click.group()
@@ -17,7 +18,7 @@ def grid() -> None:
 
 
 @grid.command("run")
-@click.argument("config_path", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("config_path", metavar="CONFIG", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "-o",
     "--output",
@@ -35,11 +36,15 @@ def grid() -> None:
 @click.option("--resume", is_flag=True, help="Continue from the last output in the folder.")
 @click.option("--force", is_flag=True, help="Overwrite the outputs of an earlier run.")
 def run_cmd(config_path, output, overrides, resume, force):
-    """Run the problem of CONFIG_PATH, writing output_NNNN.nc over (time, x[, y, z]).
+    """Run the problem of CONFIG, writing output_NNNN.nc over (time, x[, y, z]).
+
+    CONFIG is a YAML file or the name of a shipped config (`hydrotools configs list`):
+    `hydrotools grid run toro1` runs hydrotools/configs/grid/toro1.yaml.
 
     Also writes diagnostics.nc (box totals, dt, floor counters per step). The floors and
     first-order fallbacks that acted are printed at the end.
     """
+    config_path = find_config(config_path, "grid")
     cfg = load(GridRunConfig, config_path, overrides)
     out = output or Path("results") / "grid" / config_path.stem
     prepare_run_folder(out, "output_*.nc", "outputs", resume, force, also=("diagnostics.nc",))

@@ -16,6 +16,7 @@ from hydrotools.cli.common import (
 )
 from hydrotools.errors import InputError
 from hydrotools.io import check_output, read_snapshot
+from hydrotools.shipped import find_config
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
 from hydrotools.sph.simulation import run
@@ -27,7 +28,7 @@ def sph() -> None:
 
 
 @sph.command("run")
-@click.argument("config_path", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("config_path", metavar="CONFIG", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "-o",
     "--output",
@@ -40,7 +41,7 @@ def sph() -> None:
     "overrides",
     multiple=True,
     metavar="KEY.PATH=VALUE",
-    help="Override a config entry (repeatable).",
+    help="Override a config entry (repeatable), e.g. --set resolution=400 --set t_end=0.4.",
 )
 @click.option(
     "--resume", is_flag=True, help="Continue from the last snapshot in the output folder."
@@ -49,7 +50,12 @@ def sph() -> None:
     "--force", is_flag=True, help="Overwrite the snapshots of an earlier run in the folder."
 )
 def run_cmd(config_path, output, overrides, resume, force):
-    """Run the problem of CONFIG_PATH, writing GADGET-4-format snapshots and diagnostics.nc."""
+    """Run the problem of CONFIG, writing GADGET-4-format snapshots and diagnostics.nc.
+
+    CONFIG is a YAML file or the name of a shipped config (`hydrotools configs list`):
+    `hydrotools sph run sod1d` runs hydrotools/configs/sph/sod1d.yaml.
+    """
+    config_path = find_config(config_path, "sph")
     cfg = load(SPHRunConfig, config_path, overrides)
     out = output or Path("results") / "sph" / config_path.stem
     prepare_run_folder(out, "snapshot_*.hdf5", "snapshots", resume, force)
