@@ -1,6 +1,7 @@
 """The CLI as a user drives it: help everywhere, outputs, and clean failures (exit 2)."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -11,7 +12,22 @@ from click.testing import CliRunner
 from hydrotools import __version__
 from hydrotools.cli import main
 from hydrotools.cli.common import run_progress
+from hydrotools.config import load_config
+from hydrotools.cooling.config import CoolingConfig
+from hydrotools.grid.config import GridRunConfig
 from hydrotools.io import open_dataset
+from hydrotools.sfr.config import SFRConfig
+from hydrotools.sph.config import SPHRunConfig
+
+#: The config class each command with --set reads.
+SET_CONFIGS = {
+    **{("cooling", c): CoolingConfig for c in ("table", "rate", "evolve")},
+    **{("sfr", c): SFRConfig for c in ("eos", "evolve", "kennicutt")},
+    ("post", "sfr"): SFRConfig,
+    ("post", "cooling"): CoolingConfig,
+    ("sph", "run"): SPHRunConfig,
+    ("grid", "run"): GridRunConfig,
+}
 
 SMALL = ["--set", "table.grid.nH_step_dex=2", "--set", "table.grid.T_step_dex=0.1"]
 
@@ -302,3 +318,62 @@ def test_run_progress_follows_simulation_time(monkeypatch):
         progress(2, 0.5005, 0.1)  # still part 250: no update
         progress(3, 2.0, 0.25)
     assert shown == [(250, "step 1 t=0.5/2 dt=1.00e-01"), (750, "step 3 t=2/2 dt=2.50e-01")]
+
+
+def _leaf_commands(group, prefix=()):
+    for name, cmd in group.commands.items():
+        if isinstance(cmd, click.Group):
+            yield from _leaf_commands(cmd, (*prefix, name))
+        else:
+            yield (*prefix, name), cmd
+
+
+LEAVES = dict(_leaf_commands(main))
+
+
+@pytest.mark.parametrize("path", list(LEAVES), ids=" ".join)
+def test_every_option_has_help(path):
+    """A user reading --help learns what each option does (`post profile --bins` had none)."""
+    cmd = LEAVES[path]
+    assert cmd.help and cmd.help.strip(), f"{' '.join(path)} has no help text"
+    for p in cmd.params:
+        if isinstance(p, click.Option):
+            assert p.help and p.help.strip(), f"{' '.join(path)} {p.opts[0]} has no help"
+
+
+@pytest.mark.parametrize("path", list(LEAVES), ids=" ".join)
+def test_the_set_example_uses_the_commands_own_keys(path):
+    """Where a command takes --set, its help's example names a key of that command's config
+    (the shared help once showed the cooling table's key in every command)."""
+    cmd = LEAVES[path]
+    opt = next((p for p in cmd.params if "--set" in getattr(p, "opts", ())), None)
+    if opt is None:
+        pytest.skip("no --set")
+    examples = re.findall(r"--set ([\w.]+=\S+)", opt.help)
+    assert examples, f"{' '.join(path)}: --set help without an example"
+    for example in examples:  # an unknown key or a bad value raises
+        load_config(SET_CONFIGS[path], None, [example.rstrip(".,)")])
+
+
+def test_one_figure_option_everywhere():
+    """--png is the one name of an optional figure; -o is always the file a command exists to
+    write (never an optional figure), required except for the run folders of sph/grid run."""
+    for path, cmd in LEAVES.items():
+        opts = {o: p for p in cmd.params if isinstance(p, click.Option) for o in p.opts}
+        visible = {o for o, p in opts.items() if not p.hidden}
+        assert "--plot" not in visible, path
+        if "--png" in opts:
+            assert opts["--png"].help.startswith("Also draw"), path
+        if "-o" in visible:
+            o = opts["-o"]
+            if path in (("sph", "run"), ("grid", "run")):
+                assert not o.required and "default: results/" in o.help
+            else:
+                assert o.required, f"{' '.join(path)}: -o is optional"
+
+
+def test_deprecated_figure_option_still_works(tmp_path):
+    png = tmp_path / "p.png"
+    r = run("cooling", "evolve", "--t-end", "1e6yr", "-o", tmp_path / "e.nc", "--plot", png)
+    assert r.exit_code == 0, r.output
+    assert "deprecated" in r.stderr and png.read_bytes()[:4] == b"\x89PNG"

@@ -38,8 +38,13 @@ class HydrotoolsGroup(click.Group):
             raise click.ClickException(str(exc)) from None
 
 
-def config_options(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Add ``--config FILE`` and repeatable ``--set key.path=value``."""
+def config_options(
+    func: Callable[..., Any] | None = None, *, example: str = "table.grid.T_step_dex=0.005"
+) -> Any:
+    """Add ``--config FILE`` and repeatable ``--set key.path=value``; ``example`` is a key of
+    the command's own config, shown in the help (``@config_options(example="sh03.beta=0.2")``)."""
+    if func is None:
+        return functools.partial(config_options, example=example)
 
     @click.option(
         "--config",
@@ -54,7 +59,7 @@ def config_options(func: Callable[..., Any]) -> Callable[..., Any]:
         "overrides",
         multiple=True,
         metavar="KEY.PATH=VALUE",
-        help="Override one config entry, e.g. --set table.grid.T_step_dex=0.005 (repeatable).",
+        help=f"Override one config entry, e.g. --set {example} (repeatable).",
     )
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:

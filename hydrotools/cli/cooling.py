@@ -71,7 +71,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
 
 
 @cooling.command("rate")
-@config_options
+@config_options(example="gas.hydrogen_fraction=0.75")
 @click.option("--T", "T", required=True, help='Temperature [K], e.g. 1e5 or "1e5 K".')
 @click.option(
     "--nH", "nH", required=True, help='Hydrogen density [cm^-3], e.g. 0.1 or "0.1 cm^-3".'
@@ -126,7 +126,7 @@ def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
 
 
 @cooling.command("evolve")
-@config_options
+@config_options(example="evolve.step_fraction=0.05")
 @click.option("--nH", "nH", default=None, help="Hydrogen density [cm^-3]; sets evolve.nH.")
 @click.option("--T0", "T0", default=None, help="Initial temperature [K]; sets evolve.T0.")
 @click.option("--t-end", "t_end", default=None, help='End time, e.g. "1e9 yr" or 1e9yr [yr].')

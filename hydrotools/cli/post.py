@@ -258,7 +258,13 @@ def map_cmd(
 @SNAP
 @TYPE
 @click.option("--field", "fields", multiple=True, help="Profile this field (repeatable).")
-@click.option("--bins", type=click.IntRange(1, 100000), default=32, show_default=True)
+@click.option(
+    "--bins",
+    type=click.IntRange(1, 100000),
+    default=32,
+    show_default=True,
+    help="Radial bins, from the centre (or r_max / 1000 with --log) to r_max.",
+)
 @click.option(
     "--r-max",
     type=float,
@@ -342,24 +348,43 @@ def profile_cmd(
 
 UVB = click.option(
     "--uvb",
-    default="none",
-    show_default=True,
-    help="UV background: none, katz96, treecool (GADGET-4's table) or a TREECOOL path.",
+    default=None,
+    help="UV background: none, katz96, treecool (GADGET-4's table) or a TREECOOL path; "
+    "sets gas.uvb (default: the config's, none).",
 )
 REDSHIFT = click.option(
     "--redshift",
     type=float,
     default=None,
-    help="Redshift of the UV background and Compton cooling (default: the snapshot's).",
+    help="Redshift of the UV background and Compton cooling; sets gas.redshift "
+    "(default: the snapshot's).",
 )
 X_OPT = click.option(
     "--hydrogen-fraction",
     "X",
     type=float,
-    default=0.76,
-    show_default=True,
-    help="Hydrogen mass fraction X.",
+    default=None,
+    help="Hydrogen mass fraction X; sets gas.hydrogen_fraction (default: the config's, 0.76).",
 )
+
+
+def GAS(func: Callable[..., Any]) -> Callable[..., Any]:
+    """--uvb, --redshift and --hydrogen-fraction: the gas section of the command's config."""
+    return UVB(REDSHIFT(X_OPT(func)))
+
+
+def _gas_overrides(
+    snap: Snapshot, overrides: tuple[str, ...], uvb: str | None, redshift: float | None, X
+) -> tuple[str, ...]:
+    """The ``--set`` overrides of a command on ``snap``: the snapshot's redshift first (so
+    that ``--set gas.redshift=Z`` still wins), the user's, then the explicit options."""
+    z = float(snap.meta.redshift if redshift is None else redshift)
+    explicit = [
+        f"gas.{key}={value}"
+        for key, value in (("uvb", uvb), ("redshift", redshift), ("hydrogen_fraction", X))
+        if value is not None
+    ]
+    return (f"gas.redshift={z!r}", *overrides, *explicit)
 
 
 INTO_COPY = click.option(
@@ -371,19 +396,23 @@ INTO_COPY = click.option(
 )
 
 
-def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
-    from hydrotools.cooling import CoolingModel, uvb_from_name
+def _cooling_model(snap: Snapshot, uvb: str | None, redshift: float | None, X: float | None):
+    """The cooling model of --uvb/--redshift/--hydrogen-fraction (the ``gas:`` defaults)."""
+    from hydrotools.cooling.config import CoolingConfig
 
-    z = snap.meta.redshift if redshift is None else redshift
-    return CoolingModel(X, uvb_from_name(uvb), z)
+    return load(CoolingConfig, None, _gas_overrides(snap, (), uvb, redshift, X)).model()
 
 
 @post.command("phase")
 @SNAP
-@click.option("--bins", type=click.IntRange(2, 4096), default=100, show_default=True)
-@UVB
-@REDSHIFT
-@X_OPT
+@click.option(
+    "--bins",
+    type=click.IntRange(2, 4096),
+    default=100,
+    show_default=True,
+    help="Bins along each axis, log-spaced over the gas's range of rho and of T.",
+)
+@GAS
 @_outputs
 def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     """Mass-weighted rho-T phase diagram of SNAPSHOT's gas (T from u, Katz96 equilibrium mu)."""
@@ -407,7 +436,13 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
         source=str(snapshot),
         temperature="from u with the Katz96 equilibrium mean molecular weight",
     )
-    params = _parameters(snapshot, bins=bins, uvb=uvb, redshift=model.redshift, hydrogen_fraction=X)
+    params = _parameters(
+        snapshot,
+        bins=bins,
+        uvb=uvb or "none",
+        redshift=model.redshift,
+        hydrogen_fraction=model.hydrogen_fraction,
+    )
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
     click.echo(f"wrote {output}: {bins}x{bins} bins, {gas.sizes['particle']} gas particles")
     if png is not None:
@@ -417,9 +452,8 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
 
 @post.command("cooling")
 @SNAP
-@UVB
-@REDSHIFT
-@X_OPT
+@config_options(example="gas.uvb=treecool")
+@GAS
 @click.option(
     "--table",
     "table_path",
@@ -431,9 +465,26 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
 @click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
 @INTO_COPY
 def cooling_cmd(
-    snapshot, units_text, uvb, redshift, X, table_path, output, force, as_json, into_copy
+    snapshot,
+    units_text,
+    config_path,
+    overrides,
+    uvb,
+    redshift,
+    X,
+    table_path,
+    output,
+    force,
+    as_json,
+    into_copy,
 ):
-    """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
+    """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle.
+
+    The config is the `hydrotools cooling` one (configs/cooling.yaml: its gas section, X and
+    the UV background), set as for `post sfr`; the redshift is the snapshot's unless --redshift
+    or --set gas.redshift=Z says otherwise.
+    """
+    from hydrotools.cooling.config import CoolingConfig
     from hydrotools.cooling.tables import CoolingTableLookup
     from hydrotools.post.physics import cooling_per_particle
 
@@ -441,7 +492,8 @@ def cooling_cmd(
     if into_copy is not None:
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
-    model = _cooling_model(snap, uvb, redshift, X)
+    cfg = load(CoolingConfig, config_path, _gas_overrides(snap, overrides, uvb, redshift, X))
+    model = cfg.model()
     table = None
     if table_path is not None:
         table = CoolingTableLookup(open_dataset(table_path), model.redshift)
@@ -456,13 +508,11 @@ def cooling_cmd(
         "cooling_time_median_s": float(ds["cooling_time"].median()),
         "net_cooling_luminosity_erg_s": ds.attrs["net_cooling_luminosity_erg_s"],
     }
-    params = _parameters(
-        snapshot,
-        uvb=uvb,
-        redshift=model.redshift,
-        hydrogen_fraction=X,
-        table=None if table_path is None else str(table_path),
-    )
+    params = {
+        **_parameters(snapshot, table=None if table_path is None else str(table_path)),
+        "gas": describe(cfg)["gas"],
+        "rate_table_step_dex": cfg.rate_table_step_dex,
+    }
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
     if into_copy is not None:
         add_to_copy(snap, ds, into_copy, force)
@@ -506,9 +556,35 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
     return out
 
 
+def _differing_snapshot_parameters(snap: Snapshot, cfg: Any) -> list[str]:
+    """The GADGET-4 star-formation Parameters of ``snap`` that differ from the SH03 parameters
+    (and UV background) of ``cfg``, each as ``Name (key = theirs there, ours here)``; empty
+    for a snapshot without them."""
+    import math
+
+    p = snap.meta.parameters
+    if not all(k in p for k in ("MaxSfrTimescale", *GADGET_SH03)):
+        return []
+    names = {"t0_star": "MaxSfrTimescale", **{ours: key for key, ours in GADGET_SH03.items()}}
+    units = {"t0_star": " yr", "T_SN": " K", "T_cold": " K"}
+    out = []
+    for override in _gadget_sh03_overrides(snap):
+        key, text = override.removeprefix("sh03.").split("=", 1)
+        theirs, ours = float(text), float(getattr(cfg.sh03, key))
+        if not math.isclose(theirs, ours, rel_tol=1e-6):
+            unit = units.get(key, "")
+            out.append(
+                f"{names[key]} (sh03.{key} = {theirs:.6g}{unit} there, {ours:.6g}{unit} here)"
+            )
+    if p.get("TreecoolFile") and cfg.gas.uvb == "none":
+        out.append("TreecoolFile (a UV background there, gas.uvb = none here)")
+    return out
+
+
 @post.command("sfr")
 @SNAP
-@config_options
+@config_options(example="sh03.beta=0.2")
+@GAS
 @click.option(
     "--snapshot-parameters",
     is_flag=True,
@@ -523,6 +599,9 @@ def sfr_cmd(
     units_text,
     config_path,
     overrides,
+    uvb,
+    redshift,
+    X,
     snapshot_parameters,
     output,
     force,
@@ -531,8 +610,10 @@ def sfr_cmd(
 ):
     """SH03 cold fraction, effective pressure and SFR of every gas particle, and the total.
 
-    The config is the `hydrotools sfr` one (configs/sh03.yaml; its uvb and redshift set the
-    hot phase's cooling). A snapshot's own StarFormationRate is carried along and compared.
+    The config is the `hydrotools sfr` one (configs/sh03.yaml; its gas section sets the hot
+    phase's cooling), set as for `post cooling`; the redshift is the snapshot's unless
+    --redshift or --set gas.redshift=Z says otherwise. A snapshot's own StarFormationRate is
+    carried along and compared.
     """
     from hydrotools.post.physics import sfr_per_particle
     from hydrotools.sfr.config import SFRConfig
@@ -542,7 +623,15 @@ def sfr_cmd(
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
-    cfg = load(SFRConfig, config_path, (*overrides, *extra))
+    cfg = load(SFRConfig, config_path, _gas_overrides(snap, (*extra, *overrides), uvb, redshift, X))
+    differing = [] if snapshot_parameters else _differing_snapshot_parameters(snap, cfg)
+    if differing:
+        click.echo(
+            f"warning: {snapshot}'s Parameters differ from the star formation parameters used "
+            f"here: {'; '.join(differing)}. Pass --snapshot-parameters to take the SH03 ones "
+            "from the snapshot (and --uvb for its UV background).",
+            err=True,
+        )
     model = cfg.model()
     names = ["ParticleIDs", "Density", "Masses"]
     if "StarFormationRate" in snap.fields(0):
@@ -555,6 +644,7 @@ def sfr_cmd(
         "star_forming": int(np.sum(ds["sfr"].values > 0)),
         "total_sfr_Msun_yr": ds.attrs["total_sfr"],
         "n_H_threshold_cm3": model.nH_th,
+        "snapshot_parameters_differing": differing,
     }
     if "sfr_snapshot" in ds:
         ours, theirs = ds["sfr"].values, ds["sfr_snapshot"].values

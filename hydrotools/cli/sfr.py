@@ -29,7 +29,7 @@ def _setup(config_path, overrides, extra=()):
 
 
 @sfr.command("eos")
-@config_options
+@config_options(example="sh03.beta=0.2")
 @output_options
 def eos_cmd(config_path, overrides, output, force):
     """The quasi-static effective EOS over n_H, with the self-consistent threshold."""
@@ -46,7 +46,7 @@ def eos_cmd(config_path, overrides, output, force):
 
 
 @sfr.command("evolve")
-@config_options
+@config_options(example="evolve.n_output=100")
 @click.option("--nH", "nH", default=None, help="Initial hydrogen density [cm^-3]; sets evolve.nH.")
 @click.option("--t-end", "t_end", default=None, help='Duration, e.g. "1 Gyr" or 1e9yr [yr].')
 @click.option("--T-hot0", "T_hot0", default=None, help="Initial hot-phase temperature [K].")
@@ -71,7 +71,7 @@ def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
 
 
 @sfr.command("kennicutt")
-@config_options
+@config_options(example="kennicutt.n_points=20")
 @output_options
 def kennicutt_cmd(config_path, overrides, output, force):
     """Sigma_SFR against Sigma_gas of self-gravitating sheets, beside Kennicutt (1998)."""

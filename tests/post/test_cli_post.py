@@ -267,3 +267,38 @@ def test_results_added_to_a_copy_of_the_snapshot(gadget4_path, tmp_path):
     assert r.exit_code == 2 and "--force" in r.output
     r = run("post", "sfr", copy, "-o", tmp_path / "u.nc", "--into-copy", tmp_path / "again.hdf5")
     assert r.exit_code == 2 and "PartType0 already has" in r.output
+
+
+def test_post_cooling_and_post_sfr_are_configured_alike():
+    """Both take their command group's config (--config/--set) and the same gas options;
+    each keeps only its own extra (--table, --snapshot-parameters)."""
+    from hydrotools.cli.post import cooling_cmd, sfr_cmd
+
+    def opts(cmd):
+        return {p.opts[-1] for p in cmd.params if not getattr(p, "hidden", False)}
+
+    common = {"--config", "--set", "--uvb", "--redshift", "--hydrogen-fraction", "--output"}
+    common |= {"--force", "--json", "--into-copy", "--units", "snapshot"}
+    assert opts(cooling_cmd) - {"--table"} == common
+    assert opts(sfr_cmd) - {"--snapshot-parameters"} == common
+
+
+def test_sfr_warns_when_the_snapshot_ran_other_parameters(gadget4_path, tmp_path):
+    """Defaults on the GADGET-4 box are 17.7% off its own rates: say which Parameters differ
+    and point at --snapshot-parameters."""
+    r = run("post", "sfr", gadget4_path, "-o", tmp_path / "a.nc", "--json")
+    assert r.exit_code == 0, r.output
+    fig = json.loads(r.stdout)
+    assert fig["total_relative_difference"] < -0.15  # the 17.7% the warning explains
+    assert "Parameters differ" in r.stderr and "--snapshot-parameters" in r.stderr
+    assert "MaxSfrTimescale (sh03.t0_star = 1.46669e+09 yr there, 2.1e+09 yr here)" in r.stderr
+    assert "TreecoolFile" in r.stderr
+    assert [d.split(" ")[0] for d in fig["snapshot_parameters_differing"]] == [
+        "MaxSfrTimescale",
+        "TreecoolFile",
+    ]
+    # the snapshot's own parameters and UV background (--uvb, as in post cooling): no warning
+    r = run("post", "sfr", gadget4_path, "--snapshot-parameters", "--uvb", "treecool",
+            "-o", tmp_path / "b.nc", "--json")  # fmt: skip
+    assert r.exit_code == 0 and "warning" not in r.stderr
+    assert abs(json.loads(r.stdout)["total_relative_difference"]) < 0.01
