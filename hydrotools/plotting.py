@@ -348,6 +348,37 @@ def _length_unit(extent_cm: float) -> tuple[float, str]:
     return 1.0, "cm"
 
 
+def time_label(attrs: dict) -> str:
+    """When a ``post`` dataset is, with units: ``a = 0.4989, z = 1.004`` for a comoving
+    snapshot, else ``t = 1 Gyr (1.023 in the file's time unit)``; the bare stored time when
+    its unit is unknown."""
+    if attrs.get("comoving"):
+        return f"a = {attrs.get('scale_factor', 0):.4g}, z = {attrs.get('redshift', 0):.4g}"
+    t = float(attrs.get("time", 0.0))
+    if "time_s" not in attrs:
+        return f"t = {t:.4g}"
+    from hydrotools.constants import YEAR
+
+    seconds = float(attrs["time_s"])
+    units = ((1e9 * YEAR, "Gyr"), (1e6 * YEAR, "Myr"), (1e3 * YEAR, "kyr"), (YEAR, "yr"))
+    scale, name = next(((s, n) for s, n in units if abs(seconds) >= s), (1.0, "s"))
+    with_unit = f"t = {seconds / scale:.4g} {name}"
+    return with_unit if np.isclose(seconds / scale, t) else f"{with_unit} ({t:.4g} in file units)"
+
+
+def map_colour_label(ds: xr.Dataset, name: str) -> str:
+    """The colour-bar label of ``post map`` variable ``name``: its long name and units, a
+    slice's plane given in the unit of the map's axes (not cm)."""
+    var = ds[name]
+    label = var.attrs["long_name"]
+    if "slice_at_cm" in ds.attrs:
+        x = ds["x"].values
+        scale, unit = _length_unit(float(x[-1] - x[0]))
+        plane = f"{ds.attrs.get('axis', '')} = {ds.attrs['slice_at_cm'] / scale:.4g} {unit}"
+        label = f"{label.split(' on ')[0]} on {plane}"
+    return f"{label} [{var.attrs['units']}]"
+
+
 def plot_post_map(ds: xr.Dataset, name: str, path: Path) -> Path:
     """One variable of a ``post map`` dataset as an image with a log colour bar."""
     from matplotlib.colors import LogNorm
@@ -363,11 +394,11 @@ def plot_post_map(ds: xr.Dataset, name: str, path: Path) -> Path:
     extent = np.array([x[0] - dx / 2, x[-1] + dx / 2, y[0] - dx / 2, y[-1] + dx / 2]) / scale
     im = ax.imshow(data, origin="lower", extent=extent, norm=norm, cmap="viridis")
     cb = fig.colorbar(im, ax=ax)
-    cb.set_label(f"{var.attrs['long_name']} [{var.attrs['units']}]")
+    cb.set_label(map_colour_label(ds, name))
     ax.set_xlabel(f"{ds['x'].attrs['long_name']} [{unit}]")
     ax.set_ylabel(f"{ds['y'].attrs['long_name']} [{unit}]")
     ax.set_title(
-        f"{ds.attrs.get('code', '')} {ds.attrs.get('mode', '')}, t = {ds.attrs.get('time', 0):.4g}",
+        f"{ds.attrs.get('code', '')} {ds.attrs.get('mode', '')}, {time_label(ds.attrs)}",
         fontsize=10,
     )
     fig.tight_layout()
@@ -388,7 +419,7 @@ def plot_post_profile(ds: xr.Dataset, path: Path) -> Path:
         ax.set_xlabel(f"r [{unit}]")
         ax.set_ylabel(f"{ds[name].attrs['long_name']} [{ds[name].attrs['units']}]", fontsize=8)
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{ds.attrs.get('geometry', '')} profile, t = {ds.attrs.get('time', 0):.4g}")
+    fig.suptitle(f"{ds.attrs.get('geometry', '')} profile, {time_label(ds.attrs)}")
     fig.tight_layout()
     return _save(fig, path)
 
@@ -414,6 +445,6 @@ def plot_post_phase(ds: xr.Dataset, path: Path) -> Path:
     fig.colorbar(im, ax=ax).set_label("gas mass fraction per bin")
     ax.set_xlabel("log10 density [g cm^-3]")
     ax.set_ylabel("log10 temperature [K]")
-    ax.set_title(f"{ds.attrs.get('code', '')} gas, t = {ds.attrs.get('time', 0):.4g}", fontsize=10)
+    ax.set_title(f"{ds.attrs.get('code', '')} gas, {time_label(ds.attrs)}", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)

@@ -1,7 +1,9 @@
 """``hydrotools post ...``: look inside any snapshot (ours, GADGET-2/4, SWIFT) and analyse it.
 
-Lengths given on the command line (--width, --center, --r-max, ...) are in the snapshot's
-own length unit; every output is in cgs with units on each variable.
+Lengths given on the command line (--width, --center, --r-max, --slice, --height) are bare
+numbers in the snapshot's own length unit (comoving kpc/h for a cosmological GADGET file) or
+carry a unit, as "0.5 kpc" (a physical length, parsed by astropy); every output is in cgs with
+units on each variable.
 """
 
 from __future__ import annotations
@@ -100,16 +102,38 @@ def _progress(n: int, label: str) -> Iterator[Callable[[int], None] | None]:
         yield update
 
 
-def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
+def _length(text: str | None, snap: Snapshot, name: str) -> float | None:
+    """A length option [physical cm]: a bare number in the snapshot's length unit, or a
+    quantity with a unit ("0.5 kpc")."""
     if text is None:
         return None
+    from hydrotools.config import parse_quantity
+
     try:
-        values = np.array([float(v) for v in text.split(",")])
+        return float(text) * snap.meta.length_unit_cm
     except ValueError:
-        raise click.BadParameter(f"expected three comma-separated numbers, got {text!r}") from None
+        return parse_quantity(text, "cm", name)
+
+
+def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
+    """X,Y,Z [physical cm]: bare numbers in the snapshot's length unit, or with one unit
+    after them ("1,2,3 kpc")."""
+    if text is None:
+        return None
+    numbers, _, unit = text.strip().partition(" ")
+    try:
+        values = np.array([float(v) for v in numbers.split(",")])
+    except ValueError:
+        raise click.BadParameter(
+            f"{name} needs three comma-separated numbers (and a unit), got {text!r}"
+        ) from None
     if values.size != 3:
         raise click.BadParameter(f"{name} needs three comma-separated numbers, got {text!r}")
-    return values * snap.meta.length_unit_cm
+    if not unit.strip():
+        return values * snap.meta.length_unit_cm
+    from hydrotools.config import parse_quantity
+
+    return values * parse_quantity(f"1 {unit.strip()}", "cm", name)
 
 
 def _parameters(snapshot: Path, **kw: Any) -> dict[str, Any]:
@@ -184,15 +208,16 @@ def info_cmd(snapshot, units_text, as_json):
 )
 @click.option(
     "--width",
-    type=float,
     default=None,
-    help="Map side in the snapshot's length unit (default: the box).",
+    help='Map side: a number in the snapshot\'s length unit, or with a unit ("0.5 kpc"); '
+    "default: the box.",
 )
 @click.option(
     "--center",
     default=None,
     metavar="X,Y,Z",
-    help="Map centre in the snapshot's length unit (default: the box centre).",
+    help='Map centre in the snapshot\'s length unit, or with a unit ("1,2,3 kpc"); default: '
+    "the box centre.",
 )
 @click.option(
     "--field",
@@ -203,33 +228,57 @@ def info_cmd(snapshot, units_text, as_json):
 @click.option(
     "--slice",
     "slice_at",
-    type=float,
     default=None,
-    help="Slice at this coordinate along --axis (snapshot length unit) instead of projecting.",
+    help="Slice at this coordinate along --axis (snapshot length unit, or with a unit) "
+    "instead of projecting.",
+)
+@click.option(
+    "--neighbours",
+    type=click.IntRange(1, 10000),
+    default=32,
+    show_default=True,
+    help="For particles without a SmoothingLength (stars, dark matter): H is the radius "
+    "holding this many nearest particles of the type.",
 )
 @_outputs
 def map_cmd(
-    snapshot, units_text, ptype, axis, npix, width, center, fields, slice_at, output, png, force
+    snapshot,
+    units_text,
+    ptype,
+    axis,
+    npix,
+    width,
+    center,
+    fields,
+    slice_at,
+    neighbours,
+    output,
+    png,
+    force,
 ):
     """Project (column density, mass-weighted means) or slice SNAPSHOT onto a square grid."""
     from hydrotools.plotting import plot_post_map
-    from hydrotools.post.maps import sph_map
+    from hydrotools.post.maps import sph_map, with_smoothing_lengths
 
     check_output(output, force)
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
-    gas = snap.particles(ptype, ["Coordinates", "Masses", "SmoothingLength", *fields])
-    L = snap.meta.length_unit_cm
+    has_H = "SmoothingLength" in snap.fields(ptype)
+    names = ["Coordinates", "Masses", *(["SmoothingLength"] if has_H else []), *fields]
+    gas = snap.particles(ptype, names)
+    if not has_H:
+        gas = with_smoothing_lengths(gas, neighbours)
+        click.echo(f"PartType{ptype} has no SmoothingLength: {gas.attrs['smoothing_length']}")
     with _progress(gas.sizes["particle"], "map") as bar:
         ds = sph_map(
             gas,
             axis="xyz".index(axis),
             center=_vector(center, snap, "--center"),
-            width=None if width is None else width * L,
+            width=_length(width, snap, "--width"),
             npix=npix,
             fields=tuple(fields),
-            slice_at=None if slice_at is None else slice_at * L,
+            slice_at=_length(slice_at, snap, "--slice"),
             progress=bar,
         )
     params = _parameters(
@@ -241,6 +290,7 @@ def map_cmd(
         center=center,
         fields=list(fields),
         slice=slice_at,
+        neighbours=None if has_H else neighbours,
     )
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
     main = "column_density" if slice_at is None else "density"
@@ -267,16 +317,15 @@ def map_cmd(
 )
 @click.option(
     "--r-max",
-    type=float,
     default=None,
-    help="Outer radius, snapshot length unit (default: half the box).",
+    help='Outer radius, snapshot length unit or with a unit ("20 kpc"); default: half the box.',
 )
 @click.option("--log", "log_bins", is_flag=True, help="Logarithmic bins (from r_max / 1000).")
 @click.option(
     "--center",
     default=None,
     metavar="X,Y,Z",
-    help="Centre, snapshot length unit (default: the box centre).",
+    help='Centre, snapshot length unit or with a unit ("1,2,3 kpc"); default: the box centre.',
 )
 @click.option(
     "--cylinder",
@@ -286,9 +335,8 @@ def map_cmd(
 )
 @click.option(
     "--height",
-    type=float,
     default=None,
-    help="Cylinder height (snapshot length unit; default: all particles).",
+    help="Cylinder height (snapshot length unit, or with a unit; default: all particles).",
 )
 @_outputs
 def profile_cmd(
@@ -315,17 +363,16 @@ def profile_cmd(
         check_output(png, force)
     snap = _open(snapshot, units_text)
     ds_in = snap.particles(ptype, ["Coordinates", "Masses", *fields])
-    L = snap.meta.length_unit_cm
     with _progress(ds_in.sizes["particle"], "profile") as bar:
         ds = profile(
             ds_in,
             fields=tuple(fields),
             center=_vector(center, snap, "--center"),
             bins=bins,
-            r_max=None if r_max is None else r_max * L,
+            r_max=_length(r_max, snap, "--r-max"),
             log=log_bins,
             cylinder_axis=None if cylinder is None else "xyz".index(cylinder),
-            height=None if height is None else height * L,
+            height=_length(height, snap, "--height"),
             progress=bar,
         )
     params = _parameters(
@@ -432,7 +479,7 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
         ds = phase_diagram(gas["Density"].data, T, gas["Masses"].data, bins=bins)
     ds.attrs.update(
         code=snap.meta.code,
-        time=snap.meta.time,
+        **snap.meta.time_attrs(),
         source=str(snapshot),
         temperature="from u with the Katz96 equilibrium mean molecular weight",
     )

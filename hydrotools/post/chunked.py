@@ -20,6 +20,16 @@ from hydrotools.errors import InputError
 _KERNELS = threading.Lock()
 
 
+#: The snapshot attributes of a particle Dataset that say when it is (``time_s`` and
+#: ``scale_factor`` for titles with units), carried into every output.
+TIME_ATTRS = ("time", "time_s", "redshift", "scale_factor", "comoving")
+
+
+def time_attrs(ds: xr.Dataset) -> dict[str, float]:
+    """The :data:`TIME_ATTRS` that ``ds`` has."""
+    return {k: ds.attrs[k] for k in TIME_ATTRS if k in ds.attrs}
+
+
 def require(ds: xr.Dataset, names: list[str], what: str) -> None:
     """Raise InputError naming the file, particle type and fields ``what`` needs but lacks."""
     missing = [n for n in names if n not in ds]

@@ -11,7 +11,7 @@ import numpy as np
 import xarray as xr
 
 from hydrotools.errors import InputError
-from hydrotools.post.chunked import chunks, require
+from hydrotools.post.chunked import chunks, require, time_attrs
 
 
 def _offsets(x: np.ndarray, center: np.ndarray, box: np.ndarray, periodic: bool) -> np.ndarray:
@@ -133,7 +133,7 @@ def profile(
         else f"cylindrical about {'xyz'[cylinder_axis]}",
         center_cm=center.tolist(),
         source=ds.attrs.get("source", ""),
-        time=ds.attrs.get("time", 0.0),
+        **time_attrs(ds),
     )
     return out
 

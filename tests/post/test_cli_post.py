@@ -165,8 +165,8 @@ def test_refuses_to_overwrite_and_bad_input(gadget4_path, tmp_path):
     junk.write_text("no")
     r = run("post", "info", junk)
     assert r.exit_code == 2 and "junk.hdf5 is not an HDF5 snapshot" in r.output
-    r = run("post", "map", gadget4_path, "--type", 4, "-o", tmp_path / "m.nc")
-    assert r.exit_code == 2 and "PartType4 has no field 'SmoothingLength'" in r.output
+    r = run("post", "map", gadget4_path, "--type", 1, "-o", tmp_path / "m.nc")
+    assert r.exit_code == 2 and "no PartType1 (dark matter) particles" in r.output
     bad = tmp_path / "nou.hdf5"
     shutil.copy(gadget4_path, bad)
     with h5py.File(bad, "a") as f:
@@ -302,3 +302,47 @@ def test_sfr_warns_when_the_snapshot_ran_other_parameters(gadget4_path, tmp_path
             "-o", tmp_path / "b.nc", "--json")  # fmt: skip
     assert r.exit_code == 0 and "warning" not in r.stderr
     assert abs(json.loads(r.stdout)["total_relative_difference"]) < 0.01
+
+
+def test_map_of_stars_generates_their_smoothing_lengths(gadget4_path, tmp_path):
+    r = run("post", "map", gadget4_path, "--type", 4, "--npix", 32, "-o", tmp_path / "s.nc",
+            "--png", tmp_path / "s.png")  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "PartType4 has no SmoothingLength: generated" in r.output
+    ds = open_dataset(tmp_path / "s.nc")
+    assert "32 nearest particles of type 4" in ds.attrs["smoothing_length"]
+    assert json.loads(ds.attrs["parameters"])["neighbours"] == 32
+    assert (tmp_path / "s.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_lengths_with_units_and_titles_with_times(gadget4_path, tmp_path):
+    """--width "0.5 kpc" on a kpc snapshot is --width 0.5 (a bare number stays in the file's
+    unit); the time of the titles carries its unit; a slice's plane is in the axes' unit."""
+    from hydrotools.plotting import map_colour_label, time_label
+
+    common = ["--npix", 16, "--axis", "z"]
+    a = run("post", "map", gadget4_path, *common, "--width", 0.5, "--center", "0.5,0.5,0.5",
+            "--slice", 0.4, "-o", tmp_path / "a.nc")  # fmt: skip
+    b = run("post", "map", gadget4_path, *common, "--width", "0.5 kpc", "--center",
+            "500,500,500 pc", "--slice", "400 pc", "-o", tmp_path / "b.nc")  # fmt: skip
+    assert a.exit_code == 0 and b.exit_code == 0, a.output + b.output
+    da, db = open_dataset(tmp_path / "a.nc"), open_dataset(tmp_path / "b.nc")
+    # the file's kpc is 3.085678e21 cm, astropy's 3.0856776e21 cm: 1.4e-7 apart
+    np.testing.assert_allclose(db["x"].values, da["x"].values, rtol=1e-6)
+    np.testing.assert_allclose(db["density"].values, da["density"].values, rtol=1e-5)
+    r = run("post", "profile", gadget4_path, "--r-max", "300 pc", "-o", tmp_path / "p.nc")
+    assert r.exit_code == 0, r.output
+    p = open_dataset(tmp_path / "p.nc")
+    assert float(p["r_hi"].values[-1]) == pytest.approx(300 * 3.0856775814913673e18, rel=1e-6)
+    r = run("post", "map", gadget4_path, "--width", "0.5 kg", "-o", tmp_path / "c.nc")
+    assert r.exit_code == 2 and "--width: '0.5 kg' has units of kg" in r.output
+    # 1.0227 internal time units of 1 kpc / (km/s) = 1.000 Gyr
+    assert time_label(da.attrs) == "t = 1 Gyr (1.023 in file units)"
+    assert map_colour_label(da, "density") == "SPH density on z = 400 pc [g cm^-3]"
+
+
+def test_titles_of_a_cosmological_snapshot_give_a_and_z(cosmo_path):
+    from hydrotools.io import open_snapshot
+    from hydrotools.plotting import time_label
+
+    assert time_label(open_snapshot(cosmo_path).particles(0).attrs) == "a = 0.4989, z = 1.004"

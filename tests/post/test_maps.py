@@ -5,7 +5,12 @@ import pytest
 
 from hydrotools.errors import InputError
 from hydrotools.io import open_snapshot
-from hydrotools.post.maps import projected_kernel_table, sph_map
+from hydrotools.post.maps import (
+    neighbour_smoothing_lengths,
+    projected_kernel_table,
+    sph_map,
+    with_smoothing_lengths,
+)
 from hydrotools.post.profiles import phase_diagram, profile
 from tests.post.helpers import lattice_snapshot
 
@@ -144,3 +149,36 @@ def test_chunked_streaming_gives_the_same_map(gadget4_path):
     b = sph_map(gas, npix=32, fields=("InternalEnergy",), chunk_size=97)
     for name in a.data_vars:
         np.testing.assert_allclose(b[name].values, a[name].values, rtol=1e-12)
+
+
+def test_generated_smoothing_lengths_on_a_lattice():
+    """On a cubic lattice of spacing d the nearest shells hold 6 (d), 12 (sqrt 2 d), 8
+    (sqrt 3 d) and 6 (2 d) particles: N = 6 gives H = d and N = 32 exactly 2 d, for every
+    particle of a periodic lattice, also when positions lie outside the box (wrapped)."""
+    n, d = 6, 0.25
+    g = (np.arange(n) + 0.5) * d
+    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    pos[::7, 1] -= n * d  # an image of the same lattice
+    box = np.full(3, n * d)
+    for N, H in ((6, d), (18, np.sqrt(2) * d), (26, np.sqrt(3) * d), (32, 2 * d)):
+        np.testing.assert_allclose(neighbour_smoothing_lengths(pos, box, True, N), H, rtol=1e-12)
+    # open box: a corner particle has 3 neighbours at d, an inner one 6
+    pos[::7, 1] += n * d
+    H = neighbour_smoothing_lengths(pos, box, False, 3)
+    assert H[0] == pytest.approx(d, rel=1e-12)
+    with pytest.raises(InputError, match="needs at least one neighbour"):
+        neighbour_smoothing_lengths(pos[:1], box, True)
+
+
+def test_stars_get_smoothing_lengths_and_keep_their_mass(gadget4_path):
+    stars = with_smoothing_lengths(open_snapshot(gadget4_path).particles(4))
+    assert "32 nearest particles of type 4 (periodic)" in stars.attrs["smoothing_length"]
+    assert stars["SmoothingLength"].attrs["units"] == "cm"
+    m = sph_map(stars, npix=64)
+    box = np.asarray(stars.attrs["box_cm"])
+    pix = box[0] / 64
+    # a projection of the whole periodic box keeps the mass (kernel table: 1e-6, the
+    # deposit's pixel sampling of kernels >= 2 pixels wide: 1e-3, as for the gas)
+    total = float(stars["Masses"].sum())
+    assert float(m["column_density"].sum()) * pix**2 == pytest.approx(total, rel=1e-3)
+    assert "smoothing_length" in m.attrs

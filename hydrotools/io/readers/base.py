@@ -236,6 +236,32 @@ class SnapshotMeta:
         return self.units["UnitLength_in_cm"] * (self.scale_factor / self.hubble)
 
     @property
+    def time_s(self) -> float | None:
+        """The snapshot's time in physical seconds (time x UnitLength / UnitVelocity / h), or
+        None for a comoving run, whose time is the scale factor."""
+        if self.comoving:
+            return None
+        return (
+            self.time
+            * self.units["UnitLength_in_cm"]
+            / self.units["UnitVelocity_in_cm_per_s"]
+            / self.hubble
+        )
+
+    def time_attrs(self) -> dict[str, Any]:
+        """Time, redshift and scale factor as dataset attributes (``time_s`` only when the
+        run is not comoving): what plot titles print with units."""
+        out: dict[str, Any] = {
+            "time": self.time,
+            "redshift": self.redshift,
+            "scale_factor": self.scale_factor,
+            "comoving": int(self.comoving),
+        }
+        if self.time_s is not None:
+            out["time_s"] = self.time_s
+        return out
+
+    @property
     def box_cm(self) -> np.ndarray:
         """Box lengths [physical cm], shape (3,)."""
         return self.box * self.length_unit_cm
@@ -546,8 +572,7 @@ class Snapshot:
             code=m.code,
             source=str(m.path),
             particle_type=ptype,
-            time=m.time,
-            redshift=m.redshift,
+            **m.time_attrs(),
             box_cm=m.box_cm.tolist(),
             periodic=int(m.periodic),
             kernel=m.kernel,
