@@ -341,14 +341,15 @@ def test_every_option_has_help(path):
             assert p.help and p.help.strip(), f"{' '.join(path)} {p.opts[0]} has no help"
 
 
-@pytest.mark.parametrize("path", list(LEAVES), ids=" ".join)
+def _set_option(cmd):
+    return next((p for p in cmd.params if "--set" in getattr(p, "opts", ())), None)
+
+
+@pytest.mark.parametrize("path", [p for p, c in LEAVES.items() if _set_option(c)], ids=" ".join)
 def test_the_set_example_uses_the_commands_own_keys(path):
     """Where a command takes --set, its help's example names a key of that command's config
     (the shared help once showed the cooling table's key in every command)."""
-    cmd = LEAVES[path]
-    opt = next((p for p in cmd.params if "--set" in getattr(p, "opts", ())), None)
-    if opt is None:
-        pytest.skip("no --set")
+    opt = _set_option(LEAVES[path])
     examples = re.findall(r"--set ([\w.]+=\S+)", opt.help)
     assert examples, f"{' '.join(path)}: --set help without an example"
     for example in examples:  # an unknown key or a bad value raises
