@@ -16,6 +16,7 @@ import xarray as xr
 
 from hydrotools.cooling.cooling import CHANNEL_NAMES
 from hydrotools.io import atomic_path
+from hydrotools.units import time_label
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
@@ -346,24 +347,6 @@ def _length_unit(extent_cm: float) -> tuple[float, str]:
         if extent_cm >= 0.5 * scale:
             return scale, name
     return 1.0, "cm"
-
-
-def time_label(attrs: dict) -> str:
-    """When a ``post`` dataset is, with units: ``a = 0.4989, z = 1.004`` for a comoving
-    snapshot, else ``t = 1 Gyr (1.023 in the file's time unit)``; the bare stored time when
-    its unit is unknown."""
-    if attrs.get("comoving"):
-        return f"a = {attrs.get('scale_factor', 0):.4g}, z = {attrs.get('redshift', 0):.4g}"
-    t = float(attrs.get("time", 0.0))
-    if "time_s" not in attrs:
-        return f"t = {t:.4g}"
-    from hydrotools.constants import YEAR
-
-    seconds = float(attrs["time_s"])
-    units = ((1e9 * YEAR, "Gyr"), (1e6 * YEAR, "Myr"), (1e3 * YEAR, "kyr"), (YEAR, "yr"))
-    scale, name = next(((s, n) for s, n in units if abs(seconds) >= s), (1.0, "s"))
-    with_unit = f"t = {seconds / scale:.4g} {name}"
-    return with_unit if np.isclose(seconds / scale, t) else f"{with_unit} ({t:.4g} in file units)"
 
 
 def map_colour_label(ds: xr.Dataset, name: str) -> str:

@@ -125,3 +125,22 @@ class UnitSystem:
             "UnitMass_in_g": self.mass,
             "UnitVelocity_in_cm_per_s": self.velocity,
         }
+
+
+def time_label(attrs: dict) -> str:
+    """When a ``post`` dataset is, with units: ``a = 0.4989, z = 1.004`` for a comoving
+    snapshot, else ``t = 1 Gyr (1.023 in file units)`` (physical seconds ``time_s`` in the
+    readable unit, then the stored time); the bare stored time when
+    its unit is unknown."""
+    if attrs.get("comoving"):
+        return f"a = {attrs.get('scale_factor', 0):.4g}, z = {attrs.get('redshift', 0):.4g}"
+    t = float(attrs.get("time", 0.0))
+    if "time_s" not in attrs:
+        return f"t = {t:.4g}"
+    from hydrotools.constants import YEAR
+
+    seconds = float(attrs["time_s"])
+    units = ((1e9 * YEAR, "Gyr"), (1e6 * YEAR, "Myr"), (1e3 * YEAR, "kyr"), (YEAR, "yr"))
+    scale, name = next(((s, n) for s, n in units if abs(seconds) >= s), (1.0, "s"))
+    with_unit = f"t = {seconds / scale:.4g} {name}"
+    return with_unit if np.isclose(seconds / scale, t) else f"{with_unit} ({t:.4g} in file units)"

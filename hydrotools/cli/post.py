@@ -158,8 +158,7 @@ def info_cmd(snapshot, units_text, as_json):
     summary = {
         "files": [str(f) for f in m.files],
         "code": m.code,
-        "time": m.time,
-        "redshift": m.redshift,
+        **m.time_attrs(),
         "box_cm": m.box_cm.tolist(),
         "periodic": m.periodic,
         "dimension": m.dim,
@@ -180,7 +179,9 @@ def info_cmd(snapshot, units_text, as_json):
         click.echo(json.dumps(summary, indent=2))
         return
     click.echo(f"{snapshot}: {m.code} snapshot in {len(m.files)} file(s)")
-    click.echo(f"  time {m.time:g}, redshift {m.redshift:g}, periodic {m.periodic}")
+    from hydrotools.units import time_label
+
+    click.echo(f"  {time_label(m.time_attrs())}, redshift {m.redshift:g}, periodic {m.periodic}")
     box = m.box_cm
     click.echo(f"  box {box[0]:.6g} x {box[1]:.6g} x {box[2]:.6g} cm")
     click.echo("  units: " + ", ".join(f"{k} = {v:g}" for k, v in m.units.items()))

@@ -26,6 +26,7 @@ def test_info(swift_path, gadget4_path):
     assert r.exit_code == 0
     assert "GADGET-4" in r.output and "PartType4 (stars): 2834 particles" in r.output
     assert "StarFormationRate [g s^-1]" in r.output
+    assert "t = 1 Gyr (1.023 in file units), redshift 0" in r.output
 
 
 def test_map_profile_phase(swift_path, gadget4_path, tmp_path):
@@ -318,7 +319,8 @@ def test_map_of_stars_generates_their_smoothing_lengths(gadget4_path, tmp_path):
 def test_lengths_with_units_and_titles_with_times(gadget4_path, tmp_path):
     """--width "0.5 kpc" on a kpc snapshot is --width 0.5 (a bare number stays in the file's
     unit); the time of the titles carries its unit; a slice's plane is in the axes' unit."""
-    from hydrotools.plotting import map_colour_label, time_label
+    from hydrotools.plotting import map_colour_label
+    from hydrotools.units import time_label
 
     common = ["--npix", 16, "--axis", "z"]
     a = run("post", "map", gadget4_path, *common, "--width", 0.5, "--center", "0.5,0.5,0.5",
@@ -343,6 +345,6 @@ def test_lengths_with_units_and_titles_with_times(gadget4_path, tmp_path):
 
 def test_titles_of_a_cosmological_snapshot_give_a_and_z(cosmo_path):
     from hydrotools.io import open_snapshot
-    from hydrotools.plotting import time_label
+    from hydrotools.units import time_label
 
     assert time_label(open_snapshot(cosmo_path).particles(0).attrs) == "a = 0.4989, z = 1.004"
