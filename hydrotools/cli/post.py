@@ -1,7 +1,9 @@
 """``hydrotools post ...``: look inside any snapshot (ours, GADGET-2/4, SWIFT) and analyse it.
 
-Lengths given on the command line (--width, --center, --r-max, ...) are in the snapshot's
-own length unit; every output is in cgs with units on each variable.
+Lengths given on the command line (--width, --center, --r-max, --slice, --height) are bare
+numbers in the snapshot's own length unit (comoving kpc/h for a cosmological GADGET file) or
+carry a unit, as "0.5 kpc" (a physical length, parsed by astropy); every output is in cgs with
+units on each variable.
 """
 
 from __future__ import annotations
@@ -16,7 +18,13 @@ from typing import Any
 import click
 import numpy as np
 
-from hydrotools.cli.common import command_line, config_options, load, output_options
+from hydrotools.cli.common import (
+    command_line,
+    config_options,
+    load,
+    output_options,
+    png_option,
+)
 from hydrotools.config import describe
 from hydrotools.io import add_to_copy, check_output, open_dataset, open_snapshot, write_dataset
 from hydrotools.io.readers import PARTICLE_TYPES, UNIT_KEYS, Snapshot
@@ -68,12 +76,7 @@ TYPE = click.option(
 
 def _outputs(func: Callable[..., Any]) -> Callable[..., Any]:
     func = click.option("--force", is_flag=True, help="Overwrite existing outputs.")(func)
-    func = click.option(
-        "--png",
-        type=click.Path(dir_okay=False, path_type=Path),
-        default=None,
-        help="Also draw a figure (PNG).",
-    )(func)
+    func = png_option("the result")(func)
     return click.option(
         "-o",
         "--output",
@@ -99,16 +102,38 @@ def _progress(n: int, label: str) -> Iterator[Callable[[int], None] | None]:
         yield update
 
 
-def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
+def _length(text: str | None, snap: Snapshot, name: str) -> float | None:
+    """A length option [physical cm]: a bare number in the snapshot's length unit, or a
+    quantity with a unit ("0.5 kpc")."""
     if text is None:
         return None
+    from hydrotools.config import parse_quantity
+
     try:
-        values = np.array([float(v) for v in text.split(",")])
+        return float(text) * snap.meta.length_unit_cm
     except ValueError:
-        raise click.BadParameter(f"expected three comma-separated numbers, got {text!r}") from None
+        return parse_quantity(text, "cm", name)
+
+
+def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
+    """X,Y,Z [physical cm]: bare numbers in the snapshot's length unit, or with one unit
+    after them ("1,2,3 kpc")."""
+    if text is None:
+        return None
+    numbers, _, unit = text.strip().partition(" ")
+    try:
+        values = np.array([float(v) for v in numbers.split(",")])
+    except ValueError:
+        raise click.BadParameter(
+            f"{name} needs three comma-separated numbers (and a unit), got {text!r}"
+        ) from None
     if values.size != 3:
         raise click.BadParameter(f"{name} needs three comma-separated numbers, got {text!r}")
-    return values * snap.meta.length_unit_cm
+    if not unit.strip():
+        return values * snap.meta.length_unit_cm
+    from hydrotools.config import parse_quantity
+
+    return values * parse_quantity(f"1 {unit.strip()}", "cm", name)
 
 
 def _parameters(snapshot: Path, **kw: Any) -> dict[str, Any]:
@@ -133,8 +158,7 @@ def info_cmd(snapshot, units_text, as_json):
     summary = {
         "files": [str(f) for f in m.files],
         "code": m.code,
-        "time": m.time,
-        "redshift": m.redshift,
+        **m.time_attrs(),
         "box_cm": m.box_cm.tolist(),
         "periodic": m.periodic,
         "dimension": m.dim,
@@ -155,7 +179,9 @@ def info_cmd(snapshot, units_text, as_json):
         click.echo(json.dumps(summary, indent=2))
         return
     click.echo(f"{snapshot}: {m.code} snapshot in {len(m.files)} file(s)")
-    click.echo(f"  time {m.time:g}, redshift {m.redshift:g}, periodic {m.periodic}")
+    from hydrotools.units import time_label
+
+    click.echo(f"  {time_label(m.time_attrs())}, redshift {m.redshift:g}, periodic {m.periodic}")
     box = m.box_cm
     click.echo(f"  box {box[0]:.6g} x {box[1]:.6g} x {box[2]:.6g} cm")
     click.echo("  units: " + ", ".join(f"{k} = {v:g}" for k, v in m.units.items()))
@@ -183,15 +209,16 @@ def info_cmd(snapshot, units_text, as_json):
 )
 @click.option(
     "--width",
-    type=float,
     default=None,
-    help="Map side in the snapshot's length unit (default: the box).",
+    help='Map side: a number in the snapshot\'s length unit, or with a unit ("0.5 kpc"); '
+    "default: the box.",
 )
 @click.option(
     "--center",
     default=None,
     metavar="X,Y,Z",
-    help="Map centre in the snapshot's length unit (default: the box centre).",
+    help='Map centre in the snapshot\'s length unit, or with a unit ("1,2,3 kpc"); default: '
+    "the box centre.",
 )
 @click.option(
     "--field",
@@ -202,33 +229,57 @@ def info_cmd(snapshot, units_text, as_json):
 @click.option(
     "--slice",
     "slice_at",
-    type=float,
     default=None,
-    help="Slice at this coordinate along --axis (snapshot length unit) instead of projecting.",
+    help="Slice at this coordinate along --axis (snapshot length unit, or with a unit) "
+    "instead of projecting.",
+)
+@click.option(
+    "--neighbours",
+    type=click.IntRange(1, 10000),
+    default=32,
+    show_default=True,
+    help="For particles without a SmoothingLength (stars, dark matter): H is the radius "
+    "holding this many nearest particles of the type.",
 )
 @_outputs
 def map_cmd(
-    snapshot, units_text, ptype, axis, npix, width, center, fields, slice_at, output, png, force
+    snapshot,
+    units_text,
+    ptype,
+    axis,
+    npix,
+    width,
+    center,
+    fields,
+    slice_at,
+    neighbours,
+    output,
+    png,
+    force,
 ):
     """Project (column density, mass-weighted means) or slice SNAPSHOT onto a square grid."""
     from hydrotools.plotting import plot_post_map
-    from hydrotools.post.maps import sph_map
+    from hydrotools.post.maps import sph_map, with_smoothing_lengths
 
     check_output(output, force)
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
-    gas = snap.particles(ptype, ["Coordinates", "Masses", "SmoothingLength", *fields])
-    L = snap.meta.length_unit_cm
+    has_H = "SmoothingLength" in snap.fields(ptype)
+    names = ["Coordinates", "Masses", *(["SmoothingLength"] if has_H else []), *fields]
+    gas = snap.particles(ptype, names)
+    if not has_H:
+        gas = with_smoothing_lengths(gas, neighbours)
+        click.echo(f"PartType{ptype} has no SmoothingLength: {gas.attrs['smoothing_length']}")
     with _progress(gas.sizes["particle"], "map") as bar:
         ds = sph_map(
             gas,
             axis="xyz".index(axis),
             center=_vector(center, snap, "--center"),
-            width=None if width is None else width * L,
+            width=_length(width, snap, "--width"),
             npix=npix,
             fields=tuple(fields),
-            slice_at=None if slice_at is None else slice_at * L,
+            slice_at=_length(slice_at, snap, "--slice"),
             progress=bar,
         )
     params = _parameters(
@@ -240,6 +291,7 @@ def map_cmd(
         center=center,
         fields=list(fields),
         slice=slice_at,
+        neighbours=None if has_H else neighbours,
     )
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
     main = "column_density" if slice_at is None else "density"
@@ -257,19 +309,24 @@ def map_cmd(
 @SNAP
 @TYPE
 @click.option("--field", "fields", multiple=True, help="Profile this field (repeatable).")
-@click.option("--bins", type=click.IntRange(1, 100000), default=32, show_default=True)
+@click.option(
+    "--bins",
+    type=click.IntRange(1, 100000),
+    default=32,
+    show_default=True,
+    help="Radial bins, from the centre (or r_max / 1000 with --log) to r_max.",
+)
 @click.option(
     "--r-max",
-    type=float,
     default=None,
-    help="Outer radius, snapshot length unit (default: half the box).",
+    help='Outer radius, snapshot length unit or with a unit ("20 kpc"); default: half the box.',
 )
 @click.option("--log", "log_bins", is_flag=True, help="Logarithmic bins (from r_max / 1000).")
 @click.option(
     "--center",
     default=None,
     metavar="X,Y,Z",
-    help="Centre, snapshot length unit (default: the box centre).",
+    help='Centre, snapshot length unit or with a unit ("1,2,3 kpc"); default: the box centre.',
 )
 @click.option(
     "--cylinder",
@@ -279,9 +336,8 @@ def map_cmd(
 )
 @click.option(
     "--height",
-    type=float,
     default=None,
-    help="Cylinder height (snapshot length unit; default: all particles).",
+    help="Cylinder height (snapshot length unit, or with a unit; default: all particles).",
 )
 @_outputs
 def profile_cmd(
@@ -308,17 +364,16 @@ def profile_cmd(
         check_output(png, force)
     snap = _open(snapshot, units_text)
     ds_in = snap.particles(ptype, ["Coordinates", "Masses", *fields])
-    L = snap.meta.length_unit_cm
     with _progress(ds_in.sizes["particle"], "profile") as bar:
         ds = profile(
             ds_in,
             fields=tuple(fields),
             center=_vector(center, snap, "--center"),
             bins=bins,
-            r_max=None if r_max is None else r_max * L,
+            r_max=_length(r_max, snap, "--r-max"),
             log=log_bins,
             cylinder_axis=None if cylinder is None else "xyz".index(cylinder),
-            height=None if height is None else height * L,
+            height=_length(height, snap, "--height"),
             progress=bar,
         )
     params = _parameters(
@@ -341,24 +396,43 @@ def profile_cmd(
 
 UVB = click.option(
     "--uvb",
-    default="none",
-    show_default=True,
-    help="UV background: none, katz96, treecool (GADGET-4's table) or a TREECOOL path.",
+    default=None,
+    help="UV background: none, katz96, treecool (GADGET-4's table) or a TREECOOL path; "
+    "sets gas.uvb (default: the config's, none).",
 )
 REDSHIFT = click.option(
     "--redshift",
     type=float,
     default=None,
-    help="Redshift of the UV background and Compton cooling (default: the snapshot's).",
+    help="Redshift of the UV background and Compton cooling; sets gas.redshift "
+    "(default: the snapshot's).",
 )
 X_OPT = click.option(
     "--hydrogen-fraction",
     "X",
     type=float,
-    default=0.76,
-    show_default=True,
-    help="Hydrogen mass fraction X.",
+    default=None,
+    help="Hydrogen mass fraction X; sets gas.hydrogen_fraction (default: the config's, 0.76).",
 )
+
+
+def GAS(func: Callable[..., Any]) -> Callable[..., Any]:
+    """--uvb, --redshift and --hydrogen-fraction: the gas section of the command's config."""
+    return UVB(REDSHIFT(X_OPT(func)))
+
+
+def _gas_overrides(
+    snap: Snapshot, overrides: tuple[str, ...], uvb: str | None, redshift: float | None, X
+) -> tuple[str, ...]:
+    """The ``--set`` overrides of a command on ``snap``: the snapshot's redshift first (so
+    that ``--set gas.redshift=Z`` still wins), the user's, then the explicit options."""
+    z = float(snap.meta.redshift if redshift is None else redshift)
+    explicit = [
+        f"gas.{key}={value}"
+        for key, value in (("uvb", uvb), ("redshift", redshift), ("hydrogen_fraction", X))
+        if value is not None
+    ]
+    return (f"gas.redshift={z!r}", *overrides, *explicit)
 
 
 INTO_COPY = click.option(
@@ -370,19 +444,23 @@ INTO_COPY = click.option(
 )
 
 
-def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
-    from hydrotools.cooling import CoolingModel, uvb_from_name
+def _cooling_model(snap: Snapshot, uvb: str | None, redshift: float | None, X: float | None):
+    """The cooling model of --uvb/--redshift/--hydrogen-fraction (the ``gas:`` defaults)."""
+    from hydrotools.cooling.config import CoolingConfig
 
-    z = snap.meta.redshift if redshift is None else redshift
-    return CoolingModel(X, uvb_from_name(uvb), z)
+    return load(CoolingConfig, None, _gas_overrides(snap, (), uvb, redshift, X)).model()
 
 
 @post.command("phase")
 @SNAP
-@click.option("--bins", type=click.IntRange(2, 4096), default=100, show_default=True)
-@UVB
-@REDSHIFT
-@X_OPT
+@click.option(
+    "--bins",
+    type=click.IntRange(2, 4096),
+    default=100,
+    show_default=True,
+    help="Bins along each axis, log-spaced over the gas's range of rho and of T.",
+)
+@GAS
 @_outputs
 def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     """Mass-weighted rho-T phase diagram of SNAPSHOT's gas (T from u, Katz96 equilibrium mu)."""
@@ -402,11 +480,17 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
         ds = phase_diagram(gas["Density"].data, T, gas["Masses"].data, bins=bins)
     ds.attrs.update(
         code=snap.meta.code,
-        time=snap.meta.time,
+        **snap.meta.time_attrs(),
         source=str(snapshot),
         temperature="from u with the Katz96 equilibrium mean molecular weight",
     )
-    params = _parameters(snapshot, bins=bins, uvb=uvb, redshift=model.redshift, hydrogen_fraction=X)
+    params = _parameters(
+        snapshot,
+        bins=bins,
+        uvb=uvb or "none",
+        redshift=model.redshift,
+        hydrogen_fraction=model.hydrogen_fraction,
+    )
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
     click.echo(f"wrote {output}: {bins}x{bins} bins, {gas.sizes['particle']} gas particles")
     if png is not None:
@@ -416,9 +500,8 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
 
 @post.command("cooling")
 @SNAP
-@UVB
-@REDSHIFT
-@X_OPT
+@config_options(example="gas.uvb=treecool")
+@GAS
 @click.option(
     "--table",
     "table_path",
@@ -430,9 +513,26 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
 @click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
 @INTO_COPY
 def cooling_cmd(
-    snapshot, units_text, uvb, redshift, X, table_path, output, force, as_json, into_copy
+    snapshot,
+    units_text,
+    config_path,
+    overrides,
+    uvb,
+    redshift,
+    X,
+    table_path,
+    output,
+    force,
+    as_json,
+    into_copy,
 ):
-    """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
+    """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle.
+
+    The config is the `hydrotools cooling` one (configs/cooling.yaml: its gas section, X and
+    the UV background), set as for `post sfr`; the redshift is the snapshot's unless --redshift
+    or --set gas.redshift=Z says otherwise.
+    """
+    from hydrotools.cooling.config import CoolingConfig
     from hydrotools.cooling.tables import CoolingTableLookup
     from hydrotools.post.physics import cooling_per_particle
 
@@ -440,7 +540,8 @@ def cooling_cmd(
     if into_copy is not None:
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
-    model = _cooling_model(snap, uvb, redshift, X)
+    cfg = load(CoolingConfig, config_path, _gas_overrides(snap, overrides, uvb, redshift, X))
+    model = cfg.model()
     table = None
     if table_path is not None:
         table = CoolingTableLookup(open_dataset(table_path), model.redshift)
@@ -455,13 +556,11 @@ def cooling_cmd(
         "cooling_time_median_s": float(ds["cooling_time"].median()),
         "net_cooling_luminosity_erg_s": ds.attrs["net_cooling_luminosity_erg_s"],
     }
-    params = _parameters(
-        snapshot,
-        uvb=uvb,
-        redshift=model.redshift,
-        hydrogen_fraction=X,
-        table=None if table_path is None else str(table_path),
-    )
+    params = {
+        **_parameters(snapshot, table=None if table_path is None else str(table_path)),
+        "gas": describe(cfg)["gas"],
+        "rate_table_step_dex": cfg.rate_table_step_dex,
+    }
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
     if into_copy is not None:
         add_to_copy(snap, ds, into_copy, force)
@@ -505,9 +604,35 @@ def _gadget_sh03_overrides(snap: Snapshot) -> list[str]:
     return out
 
 
+def _differing_snapshot_parameters(snap: Snapshot, cfg: Any) -> list[str]:
+    """The GADGET-4 star-formation Parameters of ``snap`` that differ from the SH03 parameters
+    (and UV background) of ``cfg``, each as ``Name (key = theirs there, ours here)``; empty
+    for a snapshot without them."""
+    import math
+
+    p = snap.meta.parameters
+    if not all(k in p for k in ("MaxSfrTimescale", *GADGET_SH03)):
+        return []
+    names = {"t0_star": "MaxSfrTimescale", **{ours: key for key, ours in GADGET_SH03.items()}}
+    units = {"t0_star": " yr", "T_SN": " K", "T_cold": " K"}
+    out = []
+    for override in _gadget_sh03_overrides(snap):
+        key, text = override.removeprefix("sh03.").split("=", 1)
+        theirs, ours = float(text), float(getattr(cfg.sh03, key))
+        if not math.isclose(theirs, ours, rel_tol=1e-6):
+            unit = units.get(key, "")
+            out.append(
+                f"{names[key]} (sh03.{key} = {theirs:.6g}{unit} there, {ours:.6g}{unit} here)"
+            )
+    if p.get("TreecoolFile") and cfg.gas.uvb == "none":
+        out.append("TreecoolFile (a UV background there, gas.uvb = none here)")
+    return out
+
+
 @post.command("sfr")
 @SNAP
-@config_options
+@config_options(example="sh03.beta=0.2")
+@GAS
 @click.option(
     "--snapshot-parameters",
     is_flag=True,
@@ -522,6 +647,9 @@ def sfr_cmd(
     units_text,
     config_path,
     overrides,
+    uvb,
+    redshift,
+    X,
     snapshot_parameters,
     output,
     force,
@@ -530,8 +658,10 @@ def sfr_cmd(
 ):
     """SH03 cold fraction, effective pressure and SFR of every gas particle, and the total.
 
-    The config is the `hydrotools sfr` one (configs/sh03.yaml; its uvb and redshift set the
-    hot phase's cooling). A snapshot's own StarFormationRate is carried along and compared.
+    The config is the `hydrotools sfr` one (configs/sh03.yaml; its gas section sets the hot
+    phase's cooling), set as for `post cooling`; the redshift is the snapshot's unless
+    --redshift or --set gas.redshift=Z says otherwise. A snapshot's own StarFormationRate is
+    carried along and compared.
     """
     from hydrotools.post.physics import sfr_per_particle
     from hydrotools.sfr.config import SFRConfig
@@ -541,7 +671,15 @@ def sfr_cmd(
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
-    cfg = load(SFRConfig, config_path, (*overrides, *extra))
+    cfg = load(SFRConfig, config_path, _gas_overrides(snap, (*extra, *overrides), uvb, redshift, X))
+    differing = [] if snapshot_parameters else _differing_snapshot_parameters(snap, cfg)
+    if differing:
+        click.echo(
+            f"warning: {snapshot}'s Parameters differ from the star formation parameters used "
+            f"here: {'; '.join(differing)}. Pass --snapshot-parameters to take the SH03 ones "
+            "from the snapshot (and --uvb for its UV background).",
+            err=True,
+        )
     model = cfg.model()
     names = ["ParticleIDs", "Density", "Masses"]
     if "StarFormationRate" in snap.fields(0):
@@ -554,6 +692,7 @@ def sfr_cmd(
         "star_forming": int(np.sum(ds["sfr"].values > 0)),
         "total_sfr_Msun_yr": ds.attrs["total_sfr"],
         "n_H_threshold_cm3": model.nH_th,
+        "snapshot_parameters_differing": differing,
     }
     if "sfr_snapshot" in ds:
         ours, theirs = ds["sfr"].values, ds["sfr_snapshot"].values
