@@ -417,3 +417,21 @@ def plot_post_phase(ds: xr.Dataset, path: Path) -> Path:
     ax.set_title(f"{ds.attrs.get('code', '')} gas, t = {ds.attrs.get('time', 0):.4g}", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_force_errors(ds: xr.Dataset, path: Path) -> Path:
+    """Histogram of a ``gravity check``'s relative acceleration errors, percentiles marked."""
+    err = ds["relative_error"].values
+    fig, ax = plt.subplots(figsize=(6, 4))
+    lo = np.log10(max(err.min(), 1e-12))
+    hi = np.log10(max(err.max(), 1e-12)) + 1e-3
+    ax.hist(err, bins=np.logspace(lo, hi, 40), color="0.6")
+    for q, v in zip(ds["percentile"].values, ds["error_percentile"].values, strict=True):
+        ax.axvline(v, ls="--", lw=1, label=f"{q:g}%: {v:.2e}")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$|a - a_\mathrm{ref}| / |a_\mathrm{ref}|$")
+    ax.set_ylabel("targets")
+    ax.set_title(f"{ds.attrs['method']} against {ds.attrs['reference']}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

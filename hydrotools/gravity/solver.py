@@ -43,7 +43,11 @@ class Solver:
         0.005, doc="relative opening criterion's tolerance (ErrTolForceAcc)", check=positive
     )
     mesh: int = param(64, doc="PM mesh cells per side (PMGRID)", check=positive)
-    assignment: str = param("cic", doc="PM mass assignment: cic | tsc", check=one_of("cic", "tsc"))
+    assignment: str = param(
+        "tsc",
+        doc="PM mass assignment: cic | tsc (interlaced meshes either way)",
+        check=one_of("cic", "tsc"),
+    )
     asmth: float = param(1.25, doc="split scale r_s in mesh cells (ASMTH)", check=positive)
     rcut: float = param(4.5, doc="short-range cut-off in units of r_s (RCUT)", check=positive)
 

@@ -1,0 +1,260 @@
+"""The particle-mesh long-range force of TreePM (Springel 2005, section 3.1).
+
+The masses are assigned to a periodic mesh of ``n^3`` nodes ``x = (i, j, k) L / n`` with the
+cloud-in-cell (CIC) or triangular-shaped-cloud (TSC) window (Hockney & Eastwood 1988, ch. 5),
+the mesh transformed with an FFT, multiplied by the long-range Green's function
+
+    G(k) = -4 pi exp(-k^2 r_s^2) / (k^2 W(k)^2),   W(k) = prod_axes sinc(k_a L / 2n)^p
+
+(Springel 2005, eq. 21, with the window deconvolved: once for the assignment, once for the
+interpolation; p = 2 for CIC, 3 for TSC), and the accelerations obtained spectrally,
+``a_k = -i k phi_k``, one inverse FFT per axis, then interpolated back to the particles with the
+same window as the assignment. The ``k = 0`` mode is dropped: the potential is that of the
+density contrast (the mean density, a uniform background, subtracted), as in every periodic code.
+
+Why spectral differences and not GADGET-2's four-point finite differences of the potential mesh:
+``i k`` is exact for every mode the Gaussian lets through, where the four-point stencil's error,
+``(k dx)^4 / 30``, is 1% of a mode at ``k dx = 0.75`` — that is, it adds to the anisotropy of the
+force near the split scale. It costs three more inverse FFTs of the mesh, a few milliseconds at
+64^3. The operator stays antisymmetric (the Nyquist plane of each derivative is set to zero, so
+that the derivative of a real field is real), and with the interpolation the transpose of the
+assignment the mesh force conserves momentum: the forces of all particles sum to round-off, and
+no particle feels its own mass.
+
+The assignment is deterministic and race-free: particles are bucketed by the mesh plane their
+window starts on (a stable counting sort), and a ``prange`` over planes lets each plane gather
+the contributions of the buckets that reach it, in particle order; the result does not depend on
+the thread count. FFTs are scipy's (any mesh size; powers of two are fastest) with one worker
+per numba thread.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numba
+import numpy as np
+import scipy.fft
+
+_JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
+
+#: window name -> its number of nodes per axis (and the power of sinc in its transform)
+ORDERS = {"cic": 2, "tsc": 3}
+
+
+@numba.njit(inline="always", **_JIT)
+def _window(u: float, order: int) -> tuple[int, float, float, float]:
+    """First node and the weights of the (up to) three nodes a particle at ``u`` (in mesh
+    cells) is spread over: CIC (``order`` 2) or TSC (3; the third weight 0 for CIC)."""
+    if order == 2:
+        i = math.floor(u)
+        d = u - i
+        return int(i), 1.0 - d, d, 0.0
+    i = math.floor(u + 0.5)
+    d = u - i
+    return int(i) - 1, 0.5 * (0.5 - d) ** 2, 0.75 - d * d, 0.5 * (0.5 + d) ** 2
+
+
+@numba.njit(cache=True, nogil=True)
+def _buckets(pos: np.ndarray, n: int, cell: float, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """The particles in order of the first x plane of their window (stable counting sort):
+    ``order_[start[p]:start[p + 1]]`` start on plane ``p``."""
+    m = pos.shape[0]
+    first = np.empty(m, dtype=np.int64)
+    count = np.zeros(n + 1, dtype=np.int64)
+    for j in range(m):
+        i0 = _window(pos[j, 0] / cell, order)[0] % n
+        first[j] = i0
+        count[i0 + 1] += 1
+    for p in range(n):
+        count[p + 1] += count[p]
+    start = count.copy()
+    fill = count[:n].copy()
+    order_ = np.empty(m, dtype=np.int64)
+    for j in range(m):
+        order_[fill[first[j]]] = j
+        fill[first[j]] += 1
+    return order_, start
+
+
+@numba.njit(parallel=True, **_JIT)
+def assign(pos: np.ndarray, mass: np.ndarray, n: int, box: float, order: int) -> np.ndarray:
+    """Mass density on the periodic mesh (mass / length^3), CIC or TSC.
+
+    Parameters
+    ----------
+    pos : ndarray, shape (M, 3)
+        Positions in ``[0, box)`` (length).
+    mass : ndarray, shape (M,)
+        Masses (mass).
+    n : int
+        Mesh nodes per side.
+    box : float
+        Box side (length).
+    order : int
+        Nodes per axis of the window: 2 (CIC) or 3 (TSC).
+
+    Returns
+    -------
+    ndarray, shape (n, n, n)
+        The density at the nodes ``(i, j, k) box / n``; its sum times the cell volume is the
+        total mass.
+    """
+    cell = box / n
+    inv_vol = 1.0 / (cell * cell * cell)
+    order_, start = _buckets(pos, n, cell, order)
+    rho = np.zeros((n, n, n))
+    for p in numba.prange(n):
+        for t in range(order):
+            b = (p - t) % n
+            for q in range(start[b], start[b + 1]):
+                j = order_[q]
+                _, wx0, wx1, wx2 = _window(pos[j, 0] / cell, order)
+                iy, wy0, wy1, wy2 = _window(pos[j, 1] / cell, order)
+                iz, wz0, wz1, wz2 = _window(pos[j, 2] / cell, order)
+                mx = mass[j] * inv_vol * (wx0, wx1, wx2)[t]
+                wy = (wy0, wy1, wy2)
+                wz = (wz0, wz1, wz2)
+                for a in range(order):
+                    y = (iy + a) % n
+                    my = mx * wy[a]
+                    for c in range(order):
+                        rho[p, y, (iz + c) % n] += my * wz[c]
+    return rho
+
+
+@numba.njit(parallel=True, **_JIT)
+def interpolate(
+    meshes: np.ndarray, pos: np.ndarray, targets: np.ndarray, box: float, order: int
+) -> np.ndarray:
+    """Values of ``meshes`` (shape (F, n, n, n)) at the targets' positions, with the
+    assignment's window (so that the interpolation is the assignment's transpose).
+
+    Returns
+    -------
+    ndarray, shape (len(targets), F)
+    """
+    nf = meshes.shape[0]
+    n = meshes.shape[1]
+    cell = box / n
+    out = np.zeros((targets.shape[0], nf))
+    for k in numba.prange(targets.shape[0]):
+        i = targets[k]
+        ix, wx0, wx1, wx2 = _window(pos[i, 0] / cell, order)
+        iy, wy0, wy1, wy2 = _window(pos[i, 1] / cell, order)
+        iz, wz0, wz1, wz2 = _window(pos[i, 2] / cell, order)
+        wx = (wx0, wx1, wx2)
+        wy = (wy0, wy1, wy2)
+        wz = (wz0, wz1, wz2)
+        for a in range(order):
+            x = (ix + a) % n
+            for b in range(order):
+                y = (iy + b) % n
+                wab = wx[a] * wy[b]
+                for c in range(order):
+                    z = (iz + c) % n
+                    w = wab * wz[c]
+                    for f in range(nf):
+                        out[k, f] += w * meshes[f, x, y, z]
+    return out
+
+
+def _wavenumbers(n: int, box: float, half: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Wavenumbers of one axis of an n-point transform (rfft's half axis if ``half``) and the
+    same with the Nyquist mode zeroed, for the derivative."""
+    k = 2.0 * np.pi / box * (np.fft.rfftfreq(n) if half else np.fft.fftfreq(n)) * n
+    kd = k.copy()
+    if n % 2 == 0:
+        kd[n // 2] = 0.0
+    return k, kd
+
+
+@functools.lru_cache(maxsize=4)
+def green(n: int, box: float, r_s: float, order: int) -> np.ndarray:
+    """The long-range Green's function over G on the rfft half of the mesh's wavevectors:
+    ``-4 pi exp(-k^2 r_s^2) / (k^2 W(k)^2)``, 0 at ``k = 0`` (Springel 2005, eq. 21, the
+    window deconvolved for the assignment and the interpolation)."""
+    kx, _ = _wavenumbers(n, box, half=False)
+    kz, _ = _wavenumbers(n, box, half=True)
+    cell = box / n
+    # np.sinc(x) = sin(pi x) / (pi x): W per axis is sinc(k cell / 2)^order
+    wx = np.sinc(kx * cell / (2.0 * np.pi)) ** order
+    wz = np.sinc(kz * cell / (2.0 * np.pi)) ** order
+    k2 = kx[:, None, None] ** 2 + kx[None, :, None] ** 2 + kz[None, None, :] ** 2
+    window = wx[:, None, None] * wx[None, :, None] * wz[None, None, :]
+    k2[0, 0, 0] = 1.0
+    g = -4.0 * np.pi * np.exp(-k2 * r_s * r_s) / (k2 * window * window)
+    g[0, 0, 0] = 0.0
+    return g
+
+
+def _one_mesh(
+    pos: np.ndarray,
+    mass: np.ndarray,
+    targets: np.ndarray,
+    box: float,
+    n: int,
+    r_s: float,
+    order: int,
+) -> np.ndarray:
+    """Potential and acceleration (over G) at the targets from one mesh: (N, 4)."""
+    workers = numba.get_num_threads()
+    rho_k = scipy.fft.rfftn(assign(pos, mass, n, box, order), workers=workers)
+    phi_k = green(n, box, r_s, order) * rho_k
+    del rho_k
+    _, dx = _wavenumbers(n, box, half=False)
+    _, dz = _wavenumbers(n, box, half=True)
+    shape = (n, n, n)
+    meshes = np.empty((4, *shape))
+    meshes[0] = scipy.fft.irfftn(phi_k, s=shape, workers=workers)
+    # a = -grad phi: a_k = -i k phi_k (Nyquist planes zeroed: the derivative stays real)
+    for axis, kd in enumerate((dx[:, None, None], dx[None, :, None], dz[None, None, :]), 1):
+        meshes[axis] = scipy.fft.irfftn(-1j * kd * phi_k, s=shape, workers=workers)
+    return interpolate(meshes, pos, targets, box, order)
+
+
+def long_range(
+    pos: np.ndarray,
+    mass: np.ndarray,
+    targets: np.ndarray,
+    box: float,
+    n: int,
+    r_s: float,
+    assignment: str = "cic",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Long-range accelerations and potentials over G of ``targets`` from all particles.
+
+    Parameters
+    ----------
+    pos : ndarray, shape (M, 3)
+        Positions in ``[0, box)`` (length).
+    mass : ndarray, shape (M,)
+        Masses (mass).
+    targets : ndarray of int64, shape (N,)
+        Indices of the particles whose forces are wanted.
+    box : float
+        Periodic box side (length).
+    n : int
+        Mesh nodes per side (PMGRID).
+    r_s : float
+        Split scale (length): the mesh carries ``erf(r / 2 r_s) / r`` of each mass.
+    assignment : str
+        ``cic`` or ``tsc``.
+
+    Returns
+    -------
+    acc : ndarray, shape (N, 3)
+        Long-range acceleration over G (mass length^-2).
+    pot : ndarray, shape (N,)
+        Long-range potential over G (mass length^-1) of the density contrast, the target's own
+        long-range self-potential included (TreePM removes it).
+    """
+    order = ORDERS[assignment]
+    values = _one_mesh(pos, mass, targets, box, n, r_s, order)
+    # interlacing: the same on a mesh shifted by half a cell along each axis, averaged
+    shifted = pos + 0.5 * box / n
+    shifted[shifted >= box] -= box
+    values += _one_mesh(shifted, mass, targets, box, n, r_s, order)
+    values *= 0.5
+    return np.ascontiguousarray(values[:, 1:]), np.ascontiguousarray(values[:, 0])
