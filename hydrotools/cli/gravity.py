@@ -29,8 +29,8 @@ def _snapshot_particles(
         raise InputError(f"--type {ptype}: {path} has no PartType{ptype} particles")
     ds = snap.particles(ptype, ["Coordinates", "Masses"])
     pos = np.asarray(ds["Coordinates"].values, dtype=float) / m.length_unit_cm
-    mass = np.asarray(ds["Masses"].values, dtype=float)
-    mass = mass / mass.max() if mass.size and mass.max() > 0 else mass  # G = 1: units cancel
+    # in the snapshot's units with G = 1: relative errors do not depend on G or the units
+    mass = np.asarray(ds["Masses"].values, dtype=float) / m.units["UnitMass_in_g"]
     if not periodic:
         return pos, mass, None
     if not m.periodic:
