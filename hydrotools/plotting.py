@@ -427,7 +427,8 @@ def plot_force_errors(ds: xr.Dataset, path: Path) -> Path:
     hi = np.log10(max(err.max(), 1e-12)) + 1e-3
     ax.hist(err, bins=np.logspace(lo, hi, 40), color="0.6")
     for q, v in zip(ds["percentile"].values, ds["error_percentile"].values, strict=True):
-        ax.axvline(v, ls="--", lw=1, label=f"{q:g}%: {v:.2e}")
+        name = "max" if q == 100 else f"{q:g}%"
+        ax.axvline(v, ls="--", lw=1, label=f"{name}: {v:.2e}")
     ax.set_xscale("log")
     ax.set_xlabel(r"$|a - a_\mathrm{ref}| / |a_\mathrm{ref}|$")
     ax.set_ylabel("targets")

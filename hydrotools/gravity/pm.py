@@ -21,11 +21,20 @@ that the derivative of a real field is real), and with the interpolation the tra
 assignment the mesh force conserves momentum: the forces of all particles sum to round-off, and
 no particle feels its own mass.
 
+Interlacing (Hockney & Eastwood 1988, section 7-8): the forces and potentials are the mean of
+two meshes, the second shifted by half a cell along each axis. The shift flips the sign of the
+aliases of odd order, so their error cancels in the mean: for a pair at 2-4 r_s (where the
+mesh's anisotropy peaks) the largest error of 40 random pairs fell from 3.6e-3 to 3.7e-4 with
+TSC, and from 2.7e-2 to 7e-3 with CIC, for twice the mesh work. (The optimal influence
+function of Hockney & Eastwood, the alias sums in the Green's function, changed these by under
+10%: the error left is the part that depends on where a particle sits in its cell, which no
+Green's function can remove.)
+
 The assignment is deterministic and race-free: particles are bucketed by the mesh plane their
 window starts on (a stable counting sort), and a ``prange`` over planes lets each plane gather
 the contributions of the buckets that reach it, in particle order; the result does not depend on
-the thread count. FFTs are scipy's (any mesh size; powers of two are fastest) with one worker
-per numba thread.
+the thread count. FFTs are scipy's with one worker per numba thread, for any mesh size (powers
+of two and other products of small primes are fastest; odd sizes have no Nyquist plane).
 """
 
 from __future__ import annotations

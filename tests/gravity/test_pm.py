@@ -4,6 +4,7 @@ Cost: about 15 s from a cold numba cache (assignment and interpolation compile p
 about 2 s warm.
 """
 
+import numba
 import numpy as np
 import pytest
 
@@ -95,3 +96,19 @@ def test_interpolation_is_exact_for_a_linear_field(assignment):
     np.testing.assert_array_equal(
         interpolate(meshes, pos, some, 1.0, ORDERS[assignment]), out[some]
     )
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
+def test_assignment_does_not_depend_on_the_thread_count():
+    rng = np.random.default_rng(11)
+    pos = rng.uniform(size=(5000, 3))
+    mass = rng.uniform(0.5, 2.0, 5000)
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = assign(pos, mass, 24, 1.0, 3)
+        numba.set_num_threads(2)
+        two = assign(pos, mass, 24, 1.0, 3)
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(one, two)

@@ -113,3 +113,15 @@ def test_bad_input():
         accelerations(pos, np.ones(4), 0.01, box=1.0, method="treepm", mesh=0)
     with pytest.raises(InputError, match="outside the periodic box"):
         accelerations(pos + 0.3, np.ones(4), 0.01, box=1.0, method="treepm")
+
+
+@pytest.mark.parametrize("mesh", [45, 48])
+def test_any_mesh_size(mesh):
+    # scipy's FFTs take any size: an odd mesh (no Nyquist plane) and a non-power of two give
+    # the same accuracy for a pair at 2 r_s (the 1e-3)
+    r_s = Solver(mesh=mesh).split_scale(1.0)
+    e = np.array([0.48, -0.31, 0.82]) / np.linalg.norm([0.48, -0.31, 0.82])
+    pos = np.array([[0.3, 0.4, 0.5], [0.3, 0.4, 0.5] + 2.0 * r_s * e])
+    got = accelerations(pos, np.ones(2), 1e-5, box=1.0, method="treepm", mesh=mesh)
+    ref, _ = ewald_sum(pos, np.ones(2), SPLINE_PER_PLUMMER * 1e-5, [0, 1], 1.0)
+    assert _rel(got.acc, ref).max() < 1e-3
