@@ -21,6 +21,7 @@ from hydrotools.config import check_fields, one_of, param, positive
 from hydrotools.errors import InputError
 from hydrotools.gravity.direct import direct_sum
 from hydrotools.gravity.kernel import SPLINE_PER_PLUMMER
+from hydrotools.gravity.tree import tree_method
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,7 +74,10 @@ def _direct(pos, mass, h, targets, box, solver, old_acc):
 
 
 #: name -> function (pos, mass, h, targets, box, solver, old_acc) -> (acc / G, pot / G)
-METHODS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray]]] = {"direct": _direct}
+METHODS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
+    "direct": _direct,
+    "tree": tree_method,
+}
 
 
 def _plain(value: Any, unit: u.Unit | None, name: str) -> np.ndarray:
