@@ -3,14 +3,16 @@
 Springel (2005), section 3.1: the Newtonian potential of each mass is split at the scale
 ``r_s = ASMTH x L / PMGRID`` into ``erf(r / 2 r_s) / r``, summed on the mesh
 (:mod:`hydrotools.gravity.pm`) with all periodic images, and ``erfc(r / 2 r_s) / r``, summed
-over the nearest image of each particle within ``r_cut = RCUT x r_s`` (< L / 2, so one image is
+by the tree's periodic walk (:func:`hydrotools.gravity.tree.short_range`: nearest images, the
+truncated kernel's multipoles) within ``r_cut = RCUT x r_s`` (< L / 2, so one image is
 enough), where it has fallen to ``erfc(RCUT / 2)`` (1.5e-3 of the potential and 1.8% of the
 force at RCUT 4.5: the figure the truncation costs a pair at that distance).
 
 The potential follows the Ewald convention of :mod:`hydrotools.gravity.ewald` (each mass's
 potential has zero mean over the box): the mesh drops ``k = 0``, so the mean of the short-range
-part, ``pi / (alpha^2 L^3) = 4 pi r_s^2 / L^3`` per unit mass (alpha = 1 / 2 r_s), is added
-back, and each particle's own long-range self-potential on the mesh, ``erf(r / 2 r_s) / r`` at
+part as summed, ``(4 pi / L^3) int_0^r_cut r erfc(r / 2 r_s) dr`` per unit mass (``4 pi r_s^2
+/ L^3`` uncut, Ewald's ``pi / alpha^2 L^3`` with alpha = 1 / 2 r_s; 0.3% less at RCUT 4.5), is
+added back, and each particle's own long-range self-potential on the mesh, ``erf(r / 2 r_s) / r`` at
 ``r = 0`` = ``1 / (sqrt(pi) r_s)`` per unit mass, is taken out (the mesh force of a particle on
 itself vanishes: see :mod:`hydrotools.gravity.pm`).
 """
@@ -23,8 +25,8 @@ import numpy as np
 
 from hydrotools.errors import ConfigError, InputError
 from hydrotools.gravity import solver as _solver
-from hydrotools.gravity.direct import direct_sum
 from hydrotools.gravity.pm import long_range
+from hydrotools.gravity.tree import short_range
 
 
 def check_mesh(box: float, solver: _solver.Solver) -> None:
@@ -40,18 +42,16 @@ def check_mesh(box: float, solver: _solver.Solver) -> None:
         )
 
 
-def short_range(
-    pos: np.ndarray, mass: np.ndarray, h: np.ndarray, targets: np.ndarray, box: float, r_s: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """The short-range accelerations and potentials over G (nearest images, erfc factors).
-
-    The direct minimum-image sum for now, untruncated (so more accurate than a walk cut at
-    ``r_cut``); the tree's periodic short-range walk replaces it when merged.
-    """
-    acc = np.empty((targets.size, 3))
-    pot = np.empty(targets.size)
-    direct_sum(pos, mass, h, targets, box, r_s, acc, pot)
-    return acc, pot
+def _truncated_mean(r_cut: float, r_s: float) -> float:
+    """``int_0^r_cut r erfc(r / 2 r_s) dr`` (length^2): the short-range kernel's integral over
+    the ball it is summed in, divided by 4 pi; ``r_s^2`` for an uncut sum."""
+    a = 0.5 / r_s
+    x = a * r_cut
+    return (
+        0.5 * r_cut * r_cut * math.erfc(x)
+        + math.erf(x) / (4.0 * a * a)
+        - r_cut * math.exp(-x * x) / (2.0 * a * math.sqrt(math.pi))
+    )
 
 
 def treepm(
@@ -77,8 +77,9 @@ def treepm(
         Periodic box side (length), > 0.
     solver : Solver
         ``mesh`` (PMGRID), ``assignment``, ``asmth``, ``rcut``.
-    old_acc : ndarray, optional
-        Unused (the short-range walk is geometric).
+    old_acc : ndarray, shape (M, 3), optional
+        The previous step's total accelerations over G, for the tree's relative opening
+        criterion (``solver.opening == "relative"``).
 
     Returns
     -------
@@ -92,8 +93,19 @@ def treepm(
     check_mesh(box, solver)
     r_s = solver.split_scale(box)
     acc_l, pot_l = long_range(pos, mass, targets, box, solver.mesh, r_s, solver.assignment)
-    acc_s, pot_s = short_range(pos, mass, h, targets, box, r_s)
-    background = 4.0 * math.pi * r_s * r_s / box**3 * mass.sum()
+    acc_s, pot_s = short_range(
+        pos,
+        mass,
+        h,
+        targets,
+        box,
+        r_s,
+        solver.rcut * r_s,
+        theta=solver.theta,
+        err_tol_force=solver.err_tol_force,
+        old_acc=old_acc if solver.opening == "relative" else None,
+    )
+    background = 4.0 * math.pi * _truncated_mean(solver.rcut * r_s, r_s) / box**3 * mass.sum()
     self_term = mass[targets] / (math.sqrt(math.pi) * r_s)
     return acc_l + acc_s, pot_l + pot_s + background + self_term
 

@@ -51,7 +51,10 @@ def test_uniform_lattice_feels_no_force():
     got = accelerations(pos, np.ones(k**3), 0.02 / k, box=1.0, method="treepm")
     assert np.abs(got.acc).max() < 1e-12 * k**2
     # and the potential is the simple cubic lattice's, 2.8372975 m / a (test_ewald), to the
-    # mesh's 1e-4 of m / r_s
+    # mesh's 1e-4 of m / r_s once the short range is cut where its erfc is negligible (RCUT 7:
+    # erfc(3.5) = 7e-7; at 4.5 the lattice's 12 second neighbours lie just beyond the cut and
+    # their 1.5e-3 is missing: 0.3%)
+    got = accelerations(pos, np.ones(k**3), 0.02 / k, box=1.0, method="treepm", rcut=7.0)
     assert np.abs(got.pot - 2.8372974794806 * k).max() < 1e-4 / R_S
 
 
@@ -74,33 +77,45 @@ def _errors(particle_set, **settings):
 
 def test_force_errors_of_the_defaults(particle_set):
     # the targets for 32^3 uniform random and clustered sets: 50th / 99th percentile
-    # <= 2e-3 / 1e-2 (measured 8e-5 / 5e-4 uniform, 4e-5 / 1.1e-4 clustered, direct short
-    # range); 100 targets, so the 99th percentile is about the largest error
+    # <= 2e-3 / 1e-2 (measured 9.5e-4 / 5.1e-3 uniform, 1.8e-4 / 7.0e-4 clustered, where the
+    # short range's cut at RCUT and the walk's theta 0.5 dominate); 100 targets, so the 99th
+    # percentile is about the largest error
     err = _errors(particle_set)
     assert np.percentile(err, 50) <= 2e-3
     assert np.percentile(err, 99) <= 1e-2
+    # CIC, the coarser window, does worse but within the figures (1.4e-3 / 6.9e-3 uniform,
+    # 5.8e-4 / 2.4e-3 clustered)
+    cic = _errors(particle_set, assignment="cic")
+    assert np.percentile(cic, 50) <= 2e-3 and np.percentile(cic, 99) <= 1e-2
 
 
 def test_potentials_follow_the_ewald_convention(particle_set):
-    # the same zero-mean convention: the difference is the mesh's 1e-4 of m / r_s per particle
-    # at most; summed over the particles around a target, 1e-4 of its potential
+    # the same zero-mean convention: what differs is the short range's cut (each particle
+    # beyond r_cut loses erfc(RCUT / 2) = 1.5e-3 of its potential, whose mean is added back)
+    # and the mesh's 1e-4 of m / r_s per particle; measured 5.4e-4 (uniform), 7.6e-5 (clustered)
     _, pos, mass, eps, targets, _, ref_pot = particle_set
     got = accelerations(pos, mass, eps, box=1.0, method="treepm", targets=targets)
-    assert np.abs(got.pot - ref_pot).max() < 1e-4 * np.abs(ref_pot).max()
+    assert np.abs(got.pot - ref_pot).max() < 2e-3 * np.abs(ref_pot).max()
 
 
-def test_errors_fall_with_resolution(particle_set):
-    # a finer mesh at the same split scale (r_s = 1.25 / 32 box: 1.25 then 2.5 cells) smooths
-    # the mesh's anisotropy away; so does a wider split on the same mesh
-    coarse = np.percentile(_errors(particle_set, mesh=32, asmth=1.25), [50, 99])
-    fine = np.percentile(_errors(particle_set, mesh=64, asmth=2.5), [50, 99])
+def _p(err):
+    return np.percentile(err, [50, 99])
+
+
+def test_errors_fall_with_cut_opening_angle_and_mesh(particle_set):
+    # measured medians (uniform / clustered): rcut 3: 2.4e-2 / 8.6e-4; the defaults (rcut 4.5,
+    # theta 0.5): 9.5e-4 / 1.8e-4; rcut 6: 1.6e-4 / 1.7e-4; rcut 6 and theta 0.3: 6.6e-5 / 4.9e-5
+    default = _p(_errors(particle_set))
+    assert np.all(_p(_errors(particle_set, rcut=3.0)) > 3.0 * default)
+    wide = _p(_errors(particle_set, rcut=6.0))
+    assert np.all(_p(_errors(particle_set, rcut=6.0, theta=0.3)) < 0.5 * np.minimum(wide, default))
+    # with the short range tight, the mesh's error shows: a finer mesh at the same split scale
+    # (r_s = 1.25 / 32 box: 1.25 then 2.5 cells) smooths its anisotropy away (4.6e-5 -> 1.4e-5
+    # uniform, 3.2e-5 -> 9.8e-6 clustered)
+    tight = {"theta": 0.2, "rcut": 6.0}
+    coarse = _p(_errors(particle_set, mesh=32, asmth=1.25, **tight))
+    fine = _p(_errors(particle_set, mesh=64, asmth=2.5, **tight))
     assert np.all(fine < 0.5 * coarse)
-    narrow = np.percentile(_errors(particle_set, asmth=1.0), [50, 99])
-    wide = np.percentile(_errors(particle_set, asmth=2.0), [50, 99])
-    assert np.all(wide < 0.5 * narrow)
-    # CIC, the coarser window, is worse than TSC but within the figures
-    cic = _errors(particle_set, assignment="cic")
-    assert np.percentile(cic, 50) <= 2e-3 and np.percentile(cic, 99) <= 1e-2
 
 
 def test_bad_input():
