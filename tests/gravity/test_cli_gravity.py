@@ -71,6 +71,16 @@ def test_check_on_a_snapshot(tmp_path):
     assert summary["reference"] == "ewald" and summary["p99"] < 1e-2
 
 
+def test_check_of_the_tree_against_the_direct_sum():
+    result = CliRunner().invoke(
+        main, ["gravity", "check", "--method", "tree", "-n", "3000", "--targets", "40", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output)
+    # open boundaries, theta 0.5: the 2e-3 / 1e-2 (measured 4.7e-4 / 2.1e-3 at 32^3)
+    assert summary["reference"] == "direct" and summary["p50"] < 2e-3 and summary["p99"] < 1e-2
+
+
 @pytest.mark.parametrize(
     ("setup", "args", "message"),
     [
