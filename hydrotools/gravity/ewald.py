@@ -3,7 +3,7 @@
 The potential of a unit mass and all its periodic images in a cube of side L, with a uniform
 negative background of the same total mass (the mean density subtracted, as a periodic code's
 ``k = 0`` mode is), is ``-G psi(d)`` at separation ``d`` (Ewald 1921; Hernquist, Bouchet &
-Suto 1991, eqs. 2.7-2.8):
+Suto 1991, section 2):
 
     psi(d) = sum_n erfc(alpha |d - n L|) / |d - n L|
              + (4 pi / L^3) sum_{k != 0} exp(-k^2 / 4 alpha^2) / k^2 cos(k . d)

@@ -6,7 +6,7 @@ the mesh transformed with an FFT, multiplied by the long-range Green's function
 
     G(k) = -4 pi exp(-k^2 r_s^2) / (k^2 W(k)^2),   W(k) = prod_axes sinc(k_a L / 2n)^p
 
-(Springel 2005, eq. 21, with the window deconvolved: once for the assignment, once for the
+(Springel 2005, section 3.1, with the window deconvolved: once for the assignment, once for the
 interpolation; p = 2 for CIC, 3 for TSC), and the accelerations obtained spectrally,
 ``a_k = -i k phi_k``, one inverse FFT per axis, then interpolated back to the particles with the
 same window as the assignment. The ``k = 0`` mode is dropped: the potential is that of the
@@ -182,7 +182,7 @@ def _wavenumbers(n: int, box: float, half: bool) -> tuple[np.ndarray, np.ndarray
 @functools.lru_cache(maxsize=4)
 def green(n: int, box: float, r_s: float, order: int) -> np.ndarray:
     """The long-range Green's function over G on the rfft half of the mesh's wavevectors:
-    ``-4 pi exp(-k^2 r_s^2) / (k^2 W(k)^2)``, 0 at ``k = 0`` (Springel 2005, eq. 21, the
+    ``-4 pi exp(-k^2 r_s^2) / (k^2 W(k)^2)``, 0 at ``k = 0`` (Springel 2005, section 3.1, the
     window deconvolved for the assignment and the interpolation)."""
     kx, _ = _wavenumbers(n, box, half=False)
     kz, _ = _wavenumbers(n, box, half=True)
