@@ -215,12 +215,14 @@ def _one_mesh(
     _, dx = _wavenumbers(n, box, half=False)
     _, dz = _wavenumbers(n, box, half=True)
     shape = (n, n, n)
-    meshes = np.empty((4, *shape))
-    meshes[0] = scipy.fft.irfftn(phi_k, s=shape, workers=workers)
-    # a = -grad phi: a_k = -i k phi_k (Nyquist planes zeroed: the derivative stays real)
-    for axis, kd in enumerate((dx[:, None, None], dx[None, :, None], dz[None, None, :]), 1):
-        meshes[axis] = scipy.fft.irfftn(-1j * kd * phi_k, s=shape, workers=workers)
-    return interpolate(meshes, pos, targets, box, order)
+    out = np.empty((targets.size, 4))
+    # one real mesh at a time (the potential, then a = -grad phi: a_k = -i k phi_k, the
+    # Nyquist planes zeroed so that the derivative stays real), each read at the targets
+    for f, kd in enumerate((None, dx[:, None, None], dx[None, :, None], dz[None, None, :])):
+        spectrum = phi_k if kd is None else -1j * kd * phi_k
+        mesh = scipy.fft.irfftn(spectrum, s=shape, workers=workers)
+        out[:, f] = interpolate(mesh[None], pos, targets, box, order)[:, 0]
+    return out
 
 
 def long_range(
