@@ -1,6 +1,6 @@
 """``hydrotools gravity check`` through Click's CliRunner.
 
-Cost: about 5 s warm (4096-particle sets, 50 targets); the kernels are those of test_treepm.
+Cost (wall, 2 cores at load 10-12): 18 s cold, 14 s warm (4096-particle sets, 50 targets).
 """
 
 import json

@@ -1,6 +1,7 @@
 """The Ewald sum against known lattice sums, its own convergence, and Newton at short range.
 
-Cost: about 10 s from a cold numba cache (the two kernels' compilation), under 1 s warm.
+Cost (wall, 2 cores at load 10-12, pytest's start included): 24 s from a cold numba cache
+(the two kernels' compilation), 9 s warm.
 """
 
 import numpy as np

@@ -1,7 +1,7 @@
 """The particle mesh: assignment against numpy, momentum, no self-force, a lattice at rest.
 
-Cost: about 15 s from a cold numba cache (assignment and interpolation compile per window),
-about 2 s warm.
+Cost (wall, 2 cores at load 10-12, pytest's start included): 25 s from a cold numba cache
+(assignment and interpolation compile per window), 5 s warm.
 """
 
 import numba

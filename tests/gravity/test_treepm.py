@@ -1,8 +1,11 @@
 """TreePM against the Ewald sum: pairs, a lattice, uniform and clustered sets, convergence.
 
-Cost: about 25 s from a cold numba cache, 8 s warm (two Ewald references on 100 targets of
-32^3 particles, shared by the tests through module fixtures).
+Cost (wall, 2 cores at load 10-12, pytest's start included): 79 s from a cold numba cache
+(the tree's kernels too), 28 s warm; two Ewald references on 100 targets of 32^3 particles,
+shared by the tests through module fixtures, and 16 TreePM evaluations of those targets.
 """
+
+import math
 
 import numpy as np
 import pytest
@@ -140,3 +143,21 @@ def test_any_mesh_size(mesh):
     got = accelerations(pos, np.ones(2), 1e-5, box=1.0, method="treepm", mesh=mesh)
     ref, _ = ewald_sum(pos, np.ones(2), SPLINE_PER_PLUMMER * 1e-5, [0, 1], 1.0)
     assert _rel(got.acc, ref).max() < 1e-3
+
+
+@pytest.mark.parametrize("r", [5.0 * R_S, 6.0 * R_S])
+def test_pair_beyond_the_cut_loses_the_erfc_factor(r):
+    # GADGET's trade at RCUT 4.5: a partner beyond r_cut is felt through the mesh alone, which
+    # lacks its short-range force factor erfc(x) + 2 x / sqrt(pi) exp(-x^2), x = r / 2 r_s
+    # (1.1e-2 at 5 r_s, 2.4e-3 at 6 r_s); with the cut at 7 r_s the pair meets 1e-3 again
+    e = np.array([0.48, -0.31, 0.82]) / np.linalg.norm([0.48, -0.31, 0.82])
+    x0 = np.array([0.2137, 0.4311, 0.6071])
+    pos = np.array([x0, x0 + r * e])
+    ref, _ = ewald_sum(pos, np.ones(2), SPLINE_PER_PLUMMER * 1e-5, [0, 1], 1.0)
+    got = accelerations(pos, np.ones(2), 1e-5, box=1.0, method="treepm")
+    x = 0.5 * r / R_S
+    dropped = math.erfc(x) + 2.0 * x / math.sqrt(math.pi) * math.exp(-x * x)
+    # the mesh's own error (3.7e-4 at most) on top: within 20% of the dropped factor
+    assert _rel(got.acc, ref).max() == pytest.approx(dropped, rel=0.2)
+    wide = accelerations(pos, np.ones(2), 1e-5, box=1.0, method="treepm", rcut=7.0)
+    assert _rel(wide.acc, ref).max() < 1e-3
