@@ -77,7 +77,7 @@ def gravity() -> None:
     type=click.IntRange(0, 6),
     default=1,
     show_default=True,
-    help="Particle type of the snapshot to use (1 dark matter, 0 gas, 4 stars).",
+    help="Particle type to use with --snapshot (1 dark matter, 0 gas, 4 stars).",
 )
 @click.option(
     "--method",
@@ -150,7 +150,8 @@ def check_cmd(
     """Accuracy of the tree (open) or TreePM (periodic) against the direct or Ewald sum.
 
     Prints the 50/90/99th percentiles and the maximum of |a - a_ref| / |a_ref| over random
-    targets; the issue's target with the defaults is 2e-3 / 1e-2 at the 50th / 99th.
+    targets. With the defaults both solvers aim at 2e-3 / 1e-2 at the 50th / 99th on 32^3
+    particles (TreePM measured 9.5e-4 / 5.1e-3 uniform, 1.8e-4 / 7.0e-4 clustered).
     """
     for path in (output, png):
         if path is not None:
