@@ -20,6 +20,7 @@ from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.cli.compare import compare_cmd
 from hydrotools.cli.configs import configs
 from hydrotools.cli.cooling import cooling
+from hydrotools.cli.gravity import gravity
 from hydrotools.cli.grid import grid
 from hydrotools.cli.post import post
 from hydrotools.cli.sfr import sfr
@@ -42,6 +43,7 @@ def main() -> None:
 main.add_command(compare_cmd)
 main.add_command(configs)
 main.add_command(cooling)
+main.add_command(gravity)
 main.add_command(grid)
 main.add_command(post)
 main.add_command(sfr)

@@ -21,6 +21,7 @@ from hydrotools.config import check_fields, one_of, param, positive
 from hydrotools.errors import InputError
 from hydrotools.gravity.direct import direct_sum
 from hydrotools.gravity.kernel import SPLINE_PER_PLUMMER
+from hydrotools.gravity.tree import tree_method
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,7 +44,11 @@ class Solver:
         0.005, doc="relative opening criterion's tolerance (ErrTolForceAcc)", check=positive
     )
     mesh: int = param(64, doc="PM mesh cells per side (PMGRID)", check=positive)
-    assignment: str = param("cic", doc="PM mass assignment: cic | tsc", check=one_of("cic", "tsc"))
+    assignment: str = param(
+        "tsc",
+        doc="PM mass assignment: cic | tsc (interlaced meshes either way)",
+        check=one_of("cic", "tsc"),
+    )
     asmth: float = param(1.25, doc="split scale r_s in mesh cells (ASMTH)", check=positive)
     rcut: float = param(4.5, doc="short-range cut-off in units of r_s (RCUT)", check=positive)
 
@@ -73,7 +78,10 @@ def _direct(pos, mass, h, targets, box, solver, old_acc):
 
 
 #: name -> function (pos, mass, h, targets, box, solver, old_acc) -> (acc / G, pot / G)
-METHODS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray]]] = {"direct": _direct}
+METHODS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
+    "direct": _direct,
+    "tree": tree_method,
+}
 
 
 def _plain(value: Any, unit: u.Unit | None, name: str) -> np.ndarray:
