@@ -21,7 +21,7 @@ from hydrotools.cooling import uvb_from_name
 from hydrotools.cooling.config import CoolingConfig
 from hydrotools.cooling.parcel import evolve_parcel
 from hydrotools.cooling.tables import build_table, log_grid
-from hydrotools.io import check_output, open_dataset, write_dataset
+from hydrotools.io import check_not_input, check_output, open_dataset, write_dataset
 
 UVB_HELP = "UV background: none, katz96, treecool (GADGET-4's table, shipped) or a TREECOOL path."
 
@@ -50,6 +50,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
         extra.append(f"table.redshifts=[{', '.join(redshifts)}]")
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
     check_output(output, force)
+    check_not_input([output], [config_path])
     g = cfg.table.grid
     nH = log_grid(g.nH_min, g.nH_max, g.nH_step_dex, "n_H", "cm^-3")
     T = log_grid(g.T_min, g.T_max, g.T_step_dex, "T", "K")
@@ -155,6 +156,7 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
     check_output(output, force)
     if plot_path is not None:
         check_output(plot_path, force)
+    check_not_input([output, plot_path], [config_path])
     ev = cfg.evolve
     model = cfg.model()
     ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
@@ -188,6 +190,7 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
 def plot_cmd(table_path, nH, redshifts, output, force):
     """Plot the cooling curve Lambda/n_H^2 against T, with every channel, from a table."""
     check_output(output, force)
+    check_not_input([output], [table_path])
     ds = open_dataset(table_path)
     if "cooling" not in ds or "T" not in ds.coords:
         raise click.UsageError(f"{table_path} is not a cooling table")

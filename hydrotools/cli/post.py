@@ -18,7 +18,14 @@ import numpy as np
 
 from hydrotools.cli.common import command_line, config_options, load, output_options
 from hydrotools.config import describe
-from hydrotools.io import add_to_copy, check_output, open_dataset, open_snapshot, write_dataset
+from hydrotools.io import (
+    add_to_copy,
+    check_not_input,
+    check_output,
+    open_dataset,
+    open_snapshot,
+    write_dataset,
+)
 from hydrotools.io.readers import PARTICLE_TYPES, UNIT_KEYS, Snapshot
 
 #: Show a progress bar from this many particles on.
@@ -218,6 +225,7 @@ def map_cmd(
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, png], snap.meta.files)
     gas = snap.particles(ptype, ["Coordinates", "Masses", "SmoothingLength", *fields])
     L = snap.meta.length_unit_cm
     with _progress(gas.sizes["particle"], "map") as bar:
@@ -307,6 +315,7 @@ def profile_cmd(
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, png], snap.meta.files)
     ds_in = snap.particles(ptype, ["Coordinates", "Masses", *fields])
     L = snap.meta.length_unit_cm
     with _progress(ds_in.sizes["particle"], "profile") as bar:
@@ -394,6 +403,7 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, png], snap.meta.files)
     gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
     model = _cooling_model(snap, uvb, redshift, X)
     # two passes over the particles: the extent of (rho, T), then the histogram
@@ -440,6 +450,7 @@ def cooling_cmd(
     if into_copy is not None:
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, into_copy], [*snap.meta.files, table_path])
     model = _cooling_model(snap, uvb, redshift, X)
     table = None
     if table_path is not None:
@@ -540,6 +551,7 @@ def sfr_cmd(
     if into_copy is not None:
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, into_copy], [*snap.meta.files, config_path])
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
     model = cfg.model()

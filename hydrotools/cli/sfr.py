@@ -10,7 +10,7 @@ import numpy as np
 from hydrotools.cli.common import command_line, config_options, load, output_options
 from hydrotools.config import describe
 from hydrotools.errors import InputError
-from hydrotools.io import check_output, open_dataset, write_dataset
+from hydrotools.io import check_not_input, check_output, open_dataset, write_dataset
 from hydrotools.sfr.config import SFRConfig
 from hydrotools.sfr.kennicutt import kennicutt_relation
 from hydrotools.sfr.multiphase import evolve_multiphase
@@ -23,7 +23,8 @@ def sfr() -> None:
     """Springel & Hernquist (2003) multiphase star formation (and Katz96's simple scheme)."""
 
 
-def _setup(config_path, overrides, extra=()):
+def _setup(config_path, overrides, extra=(), output=None):
+    check_not_input([output], [config_path])
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
     return cfg, cfg.model()
 
@@ -33,7 +34,7 @@ def _setup(config_path, overrides, extra=()):
 @output_options
 def eos_cmd(config_path, overrides, output, force):
     """The quasi-static effective EOS over n_H, with the self-consistent threshold."""
-    cfg, model = _setup(config_path, overrides)
+    cfg, model = _setup(config_path, overrides, output=output)
     check_output(output, force)
     nH = np.logspace(np.log10(cfg.eos.nH_min), np.log10(cfg.eos.nH_max), cfg.eos.n_points)
     ds = effective_eos_dataset(model, nH)
@@ -59,7 +60,7 @@ def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
         for k, v in (("nH", nH), ("t_end", t_end), ("T_hot0", T_hot0), ("x0", x0))
         if v is not None
     ]
-    cfg, model = _setup(config_path, overrides, extra)
+    cfg, model = _setup(config_path, overrides, extra, output)
     check_output(output, force)
     ev = cfg.evolve
     ds = evolve_multiphase(model, ev.nH, ev.t_end, ev.T_hot0, ev.x0, ev.n_output)
@@ -75,7 +76,7 @@ def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
 @output_options
 def kennicutt_cmd(config_path, overrides, output, force):
     """Sigma_SFR against Sigma_gas of self-gravitating sheets, beside Kennicutt (1998)."""
-    cfg, model = _setup(config_path, overrides)
+    cfg, model = _setup(config_path, overrides, output=output)
     check_output(output, force)
     lo = np.log10(model.nH_th) + 0.01
     hi = np.log10(cfg.kennicutt.nH_max)
@@ -98,6 +99,7 @@ def kennicutt_cmd(config_path, overrides, output, force):
 def plot_cmd(path, output, force):
     """Plot a dataset written by `sfr eos`, `sfr evolve` or `sfr kennicutt`."""
     check_output(output, force)
+    check_not_input([output], [path])
     ds = open_dataset(path)
     from hydrotools import plotting
 

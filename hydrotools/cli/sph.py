@@ -9,7 +9,7 @@ import click
 
 from hydrotools.cli.common import command_line, load, prepare_run_folder, run_progress
 from hydrotools.errors import InputError
-from hydrotools.io import check_output, read_snapshot
+from hydrotools.io import check_not_input, check_output, read_snapshot
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
 from hydrotools.sph.simulation import run
@@ -74,6 +74,7 @@ def compare_cmd(snapshot, problem, output, force, as_json):
     """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
     if output is not None:
         check_output(output, force)
+    check_not_input([output], [snapshot])
     result = compare(read_snapshot(snapshot), problem)
     figures = summary(result)
     if as_json:
@@ -111,6 +112,7 @@ def plot_box_cmd(diagnostics, output, force, as_json):
 
     if output is not None:
         check_output(output, force)
+    check_not_input([output], [diagnostics])
     if not diagnostics.is_file():
         raise InputError(f"diagnostics file {diagnostics} does not exist")
     ds = open_dataset(diagnostics)

@@ -17,7 +17,7 @@ import datetime as _dt
 import json
 import os
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,32 @@ def check_output(path: str | Path, force: bool) -> Path:
         raise InputError(f"{path} is a directory, not a file")
     path.parent.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def check_not_input(
+    outputs: Iterable[str | Path | None], inputs: Iterable[str | Path | None]
+) -> None:
+    """Refuse an output that is one of the inputs, whatever path names it (links included).
+
+    ``--force`` allows overwriting an earlier output, never the data a command reads: the
+    write is atomic, so the input would be replaced by the result. None entries (an option
+    not given) are skipped.
+
+    Raises
+    ------
+    InputError
+        Naming the output and the input it would replace.
+    """
+    ins = [Path(p) for p in inputs if p is not None]
+    for out in (Path(p) for p in outputs if p is not None):
+        for src in ins:
+            same = out.resolve() == src.resolve() or (
+                out.exists() and src.exists() and os.path.samefile(out, src)
+            )
+            if same:
+                raise InputError(
+                    f"output {out} is the input {src}; write the result to another file"
+                )
 
 
 @contextlib.contextmanager

@@ -36,7 +36,7 @@ import xarray as xr
 
 from hydrotools._version import __version__
 from hydrotools.errors import InputError
-from hydrotools.io.datasets import atomic_path, check_output
+from hydrotools.io.datasets import atomic_path, check_not_input, check_output
 from hydrotools.io.readers.base import Snapshot
 
 
@@ -132,10 +132,12 @@ def add_to_copy(snap: Snapshot, ds: xr.Dataset, path: str | Path, force: bool = 
     Raises
     ------
     InputError
-        For multi-file snapshots, a name the snapshot already has, or particles out of order.
+        For multi-file snapshots, a name the snapshot already has, particles out of order,
+        or ``path`` naming the snapshot itself.
     """
     path = check_output(path, force)
     meta = snap.meta
+    check_not_input([path], meta.files)
     if len(meta.files) > 1:
         raise InputError(
             f"{meta.path}: adding fields to a copy needs a single-file snapshot "
