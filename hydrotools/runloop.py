@@ -12,7 +12,9 @@ with an :class:`OutputFormat` (file names, writer, reader) and its diagnostics w
 * ``diagnostics.nc``: one row per step (and one for the initial state), an xarray Dataset
   over ``time`` with ``units`` and ``long_name`` on every variable, rewritten (atomically)
   after every output, so that it always covers the last output;
-* resume: the last output in the folder must lie at its configured time (output ``k`` at
+* resume: the last output must have been written with the same values of the parameters
+  that make the state what it is (``resume_keys``: problem, dimension, resolution, ...; else
+  :class:`InputError` names them) and lie at its configured time (output ``k`` at
   ``times[k]``, else the earlier output times changed and :class:`InputError` says so); the
   simulation restarts from it and the diagnostics rows up to its time are kept, so a resumed
   run reaches the state and the diagnostics of an uninterrupted one;
@@ -80,6 +82,10 @@ class OutputFormat(Generic[OutputT]):
         ``read(path) -> output``.
     time : callable
         ``time(output) -> float``, the simulation time of an output.
+    parameters : callable
+        ``parameters(output) -> mapping``, the parameter set stored with an output (as
+        :func:`hydrotools.config.describe` gives it), which a resume checks; by default
+        none (nothing to check).
     """
 
     name: str
@@ -89,6 +95,7 @@ class OutputFormat(Generic[OutputT]):
     write: Callable[[OutputT, Path], Any]
     read: Callable[[Path], OutputT]
     time: Callable[[OutputT], float]
+    parameters: Callable[[OutputT], Mapping[str, Any]] = lambda _: {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,6 +166,7 @@ def run_loop(
     out_dir: str | Path | None = None,
     *,
     resume: bool = False,
+    resume_keys: tuple[str, ...] = (),
     parameters: Mapping[str, Any],
     command: str = "",
     progress: Callable[[int, float, float], None] | None = None,
@@ -180,8 +188,12 @@ def run_loop(
         and writes nothing.
     resume : bool
         Continue from the last output in ``out_dir``.
+    resume_keys : tuple of str
+        Dotted keys of ``parameters`` that a resumed run may not change (those that set the
+        particles or cells): the last output's stored values must equal the run's.
     parameters : mapping
-        The run's parameter set, stored in ``diagnostics.nc``.
+        The run's parameter set (:func:`hydrotools.config.describe`), stored in
+        ``diagnostics.nc``.
     command : str
         Command line stored in ``diagnostics.nc``.
     progress : callable, optional
@@ -190,7 +202,8 @@ def run_loop(
     Raises
     ------
     InputError
-        If a resume has no folder, or its last output does not lie at its configured time.
+        If a resume has no folder, or its last output was written with other values of
+        ``resume_keys`` or does not lie at its configured time.
     DataFileError
         If a resume finds no output.
     """
@@ -200,7 +213,7 @@ def run_loop(
     if resume:
         if out is None:
             raise InputError("resume needs an output folder")
-        last, rows, next_out = _last_output(out, fmt, times)
+        last, rows, next_out = _last_output(out, fmt, times, parameters, resume_keys)
         sim = start(last, rows[-1] if rows else None)
     else:
         sim = start(None, None)
@@ -231,8 +244,22 @@ def run_loop(
     return RunResult(sim, layout.dataset(rows), outputs, len(rows) - 1)
 
 
+def _dotted(parameters: Mapping[str, Any], key: str) -> Any:
+    """``parameters["a"]["b"]`` for ``key`` "a.b"; None where the path is absent."""
+    value: Any = parameters
+    for part in key.split("."):
+        if not isinstance(value, Mapping) or part not in value:
+            return None
+        value = value[part]
+    return value
+
+
 def _last_output(
-    out: Path, fmt: OutputFormat[OutputT], times: np.ndarray
+    out: Path,
+    fmt: OutputFormat[OutputT],
+    times: np.ndarray,
+    parameters: Mapping[str, Any],
+    keys: tuple[str, ...],
 ) -> tuple[OutputT, list[dict[str, float]], int]:
     """The last output of a run folder, the diagnostics rows up to its time and the index
     of the next output."""
@@ -240,6 +267,21 @@ def _last_output(
     if not files:
         raise DataFileError(f"--resume: no {fmt.noun} in {out}")
     last = fmt.read(files[-1])
+    stored = fmt.parameters(last)
+    changed = [
+        (key, _dotted(stored, key), _dotted(parameters, key))
+        for key in keys
+        if _dotted(stored, key) is not None and _dotted(stored, key) != _dotted(parameters, key)
+    ]
+    if changed:
+        raise InputError(
+            f"--resume: {files[-1].name} was written with "
+            + ", ".join(f"{k} = {old}" for k, old, _ in changed)
+            + "; the config has "
+            + ", ".join(f"{k} = {new}" for k, _, new in changed)
+            + ". These set the run's state: resume with the run's values, or start over "
+            "with --force"
+        )
     t = fmt.time(last)
     k = len(files) - 1
     if k >= len(times) or not np.isclose(times[k], t, rtol=1e-12, atol=0.0):

@@ -84,13 +84,15 @@ def prepare_run_folder(
 ) -> None:
     """Refuse an output folder that holds files ``pattern`` of an earlier run (called
     ``what`` in the message) unless the run resumes or is forced; a forced fresh start deletes
-    them and the files ``also``."""
+    them and the files ``also``; ``resume`` and ``force`` together are refused."""
+    if resume and force:
+        raise InputError("--resume continues the run in the folder, --force deletes it: pass one")
     existing = sorted(out.glob(pattern)) if out.exists() else []
     if existing and not (resume or force):
         raise InputError(
             f"{out} already holds {what}; pass --resume to continue or --force to start over"
         )
-    if force and not resume:
+    if force:
         for f in [*existing, *(out / name for name in also)]:
             f.unlink(missing_ok=True)
 

@@ -17,6 +17,7 @@ outputs stay in memory.
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Callable
 from pathlib import Path
 
@@ -197,8 +198,8 @@ class GridSimulation:
             self.U = initial_state(cfg, mesh)
             self.time, self.steps, self.counters = 0.0, 0, Counters()
             return
-        cells = tuple(last.sizes[a] for a in AXES[: mesh.dim])
-        if cells != mesh.cells:
+        cells = tuple(last.sizes.get(a, 0) for a in AXES[: mesh.dim])
+        if cells != mesh.cells:  # an output without stored parameters (RESUME_KEYS)
             name = Path(last.encoding.get("source", "the last output")).name
             raise InputError(f"--resume: {name} has {cells} cells; the config {mesh.cells}")
         self.U = np.zeros(mesh.shape)
@@ -246,6 +247,14 @@ def _output_time(ds: xr.Dataset) -> float:
     return float(ds["time"].values[0])
 
 
+def _output_parameters(ds: xr.Dataset) -> dict:
+    return json.loads(ds.attrs.get("parameters", "{}"))
+
+
+#: the parameters a resume may not change: they set the mesh and what its state means
+RESUME_KEYS = ("problem", "dim", "cells", "box", "scheme.gamma")
+
+
 def run(
     cfg: GridRunConfig,
     out_dir: str | Path | None = None,
@@ -288,6 +297,7 @@ def run(
         write=write,
         read=open_dataset,
         time=_output_time,
+        parameters=_output_parameters,
     )
     result = run_loop(
         lambda last, _: GridSimulation(cfg, last),
@@ -296,6 +306,7 @@ def run(
         _diagnostics_layout(),
         out_dir,
         resume=resume,
+        resume_keys=RESUME_KEYS,
         parameters=params,
         command=command,
         progress=progress,

@@ -453,6 +453,23 @@ SNAPSHOTS = OutputFormat(
     write=_write_snapshot,
     read=read_snapshot,
     time=lambda snap: snap["time"],
+    parameters=lambda snap: snap["parameters"],
+)
+
+#: the parameters a resume may not change: they set the particles (their number, masses,
+#: positions) or what the stored numbers mean (gamma turns entropy into pressure, the units)
+RESUME_KEYS = (
+    "problem",
+    "dim",
+    "resolution",
+    "cross_section",
+    "glass_steps",
+    "ic_file",
+    "box_size",
+    "box_nH",
+    "box_T",
+    "gamma",
+    "units",
 )
 
 
@@ -506,7 +523,8 @@ def run(
     Raises
     ------
     InputError
-        For bad particles or a resume whose snapshot times do not fit the config.
+        For bad particles, or a resume whose snapshot times do not fit the config or whose
+        snapshot was written with other values of :data:`RESUME_KEYS`.
     ConvergenceError
         If the time step collapses or ``max_steps`` is exceeded.
     """
@@ -518,6 +536,7 @@ def run(
         _diagnostics_layout(units),
         out_dir,
         resume=resume,
+        resume_keys=RESUME_KEYS,
         parameters=describe(cfg),
         command=command,
         progress=progress,
