@@ -10,8 +10,11 @@ with an :class:`OutputFormat` (file names, writer, reader) and its diagnostics w
   the writer goes through :func:`hydrotools.io.datasets.atomic_path`), or, without a folder,
   kept in memory and returned (nothing is written);
 * ``diagnostics.nc``: one row per step (and one for the initial state), an xarray Dataset
-  over ``time`` with ``units`` and ``long_name`` on every variable, rewritten (atomically)
-  after every output, so that it always covers the last output;
+  over ``time`` with ``units`` and ``long_name`` on every variable, written (atomically) at
+  the start and rewritten after every output, so that it always covers the last output.
+  Its attributes ``complete`` (1 once the last output is written, else 0; :func:`require_complete`),
+  ``t_end`` (the last output time) and ``outputs_written`` / ``outputs`` say whether the run
+  reached its end: a run that failed part-way leaves ``complete = 0``;
 * resume: the last output must have been written with the same values of the parameters
   that make the state what it is (``resume_keys``: problem, dimension, resolution, ...; else
   :class:`InputError` names them) and lie at its configured time (output ``k`` at
@@ -25,6 +28,7 @@ with an :class:`OutputFormat` (file names, writer, reader) and its diagnostics w
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Generic, Protocol, TypeVar
@@ -221,6 +225,28 @@ def run_loop(
     if not rows:
         rows.append(sim.start_row())
 
+    def diagnostics(written: int) -> xr.Dataset:
+        ds = layout.dataset(rows)
+        ds.attrs.update(
+            complete=int(written == len(times)),
+            t_end=float(times[-1]),
+            outputs_written=written,
+            outputs=len(times),
+        )
+        return ds
+
+    def write_diagnostics(written: int) -> None:
+        write_dataset(
+            diagnostics(written),
+            out / "diagnostics.nc",
+            parameters=parameters,
+            command=command,
+            force=True,
+        )
+
+    if out is not None:  # replaces an earlier run's file: this run has not ended yet
+        write_diagnostics(next_out)
+
     def on_step(row: dict[str, float]) -> None:
         rows.append(row)
         if progress is not None:
@@ -234,14 +260,33 @@ def run_loop(
             outputs.append(output)
             continue
         fmt.write(output, out / fmt.name.format(k))
-        write_dataset(
-            layout.dataset(rows),
-            out / "diagnostics.nc",
-            parameters=parameters,
-            command=command,
-            force=True,
+        write_diagnostics(k + 1)
+    return RunResult(sim, diagnostics(len(times)), outputs, len(rows) - 1)
+
+
+def require_complete(ds: xr.Dataset, what: str = "diagnostics.nc") -> None:
+    """Refuse the diagnostics of a run that did not reach its last output.
+
+    Files written before the ``complete`` attribute existed are judged by their last time
+    against the run's ``t_end`` (from their ``parameters``).
+
+    Raises
+    ------
+    InputError
+        Naming the time reached and the end time.
+    """
+    t = float(ds["time"].values[-1]) if ds.sizes.get("time", 0) else float("nan")
+    if "complete" in ds.attrs:
+        done = bool(int(ds.attrs["complete"]))
+        t_end = float(ds.attrs.get("t_end", np.nan))
+    else:
+        t_end = float(json.loads(ds.attrs.get("parameters", "{}")).get("t_end", np.nan))
+        done = bool(np.isclose(t, t_end, rtol=1e-9, atol=0.0))
+    if not done:
+        raise InputError(
+            f"{what} is of an incomplete run: it ends at t = {t:g} of t_end = {t_end:g}; "
+            "rerun it (or --resume it) before checking it"
         )
-    return RunResult(sim, layout.dataset(rows), outputs, len(rows) - 1)
 
 
 def _dotted(parameters: Mapping[str, Any], key: str) -> Any:

@@ -116,7 +116,7 @@ def plot_box_cmd(diagnostics, output, force, as_json):
     if not diagnostics.is_file():
         raise InputError(f"diagnostics file {diagnostics} does not exist")
     ds = open_dataset(diagnostics)
-    checks = box_checks(ds)
+    checks = box_checks(ds, str(diagnostics))
     if as_json:
         click.echo(json.dumps(checks, indent=2))
     else:

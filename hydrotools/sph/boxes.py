@@ -26,6 +26,7 @@ from hydrotools.config import build
 from hydrotools.constants import M_SUN, YEAR
 from hydrotools.cooling.parcel import evolve_parcel
 from hydrotools.errors import DataFileError
+from hydrotools.runloop import require_complete
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.simulation import gas_particle_mass
 
@@ -54,9 +55,17 @@ def _time_unit(ds: xr.Dataset) -> float:
     return float(ds.attrs["UnitLength_in_cm"]) / float(ds.attrs["UnitVelocity_in_cm_per_s"])
 
 
-def box_checks(ds: xr.Dataset) -> dict[str, Any]:
-    """The check numbers of a box's diagnostics (see the module docstring)."""
+def box_checks(ds: xr.Dataset, source: str = "diagnostics.nc") -> dict[str, Any]:
+    """The check numbers of a box's diagnostics (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        If the run did not reach its end (:func:`hydrotools.runloop.require_complete`):
+        the numbers of a run that stopped part-way would be scored as if it had finished.
+    """
     cfg = run_config(ds)
+    require_complete(ds, source)
     ph = cfg.physics
     t = ds["time"].values * _time_unit(ds)
     out: dict[str, Any] = {"t_end_Myr": float(t[-1] / YEAR / 1e6)}

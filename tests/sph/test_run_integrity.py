@@ -1,6 +1,10 @@
-"""A resume continues the same run or refuses (issue 19): a changed resolution, problem or
-dimension used to continue the old particles under the new config's provenance. About 10 s
-on 2 shared cores (tiny 1-D Sod runs and a 1-D grid run)."""
+"""Runs that cannot be trusted are refused (issue 19): a resume continues the same run or
+refuses (a changed resolution, problem or dimension used to continue the old particles under
+the new config's provenance), and a run that stopped part-way is not scored as finished.
+About 15 s on 2 shared cores with numba's cache warm (tiny 1-D Sod runs, a 1-D grid run and
+two 6^3 SF boxes)."""
+
+import json
 
 import pytest
 from click.testing import CliRunner
@@ -8,6 +12,7 @@ from click.testing import CliRunner
 from hydrotools.cli import main
 from hydrotools.config import load_config
 from hydrotools.errors import InputError
+from hydrotools.io import open_dataset
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.simulation import run
 
@@ -63,3 +68,29 @@ def test_cli_refuses_resume_with_force_and_a_changed_grid(tmp_path):
     r = cli("grid", "run", grid, "-o", tmp_path / "g", "--resume", "--set", "scheme.gamma=1.6",
             "--set", "n_outputs=2", "--set", "t_end=0.04")  # fmt: skip
     assert r.exit_code == 2 and "scheme.gamma = 1.4; the config has scheme.gamma = 1.6" in r.output
+
+
+def test_plot_box_refuses_a_run_that_stopped_part_way(tmp_path):
+    box = ["--set", "resolution=6", "--set", "t_end=0.02", "--set", "n_snapshots=2"]
+    out = tmp_path / "sf"
+    assert cli("sph", "run", "configs/sph/sf_box.yaml", "-o", out, *box).exit_code == 0
+    ds = open_dataset(out / "diagnostics.nc")
+    assert ds.attrs["complete"] == 1 and ds.attrs["outputs_written"] == 2
+    r = cli("sph", "plot-box", out / "diagnostics.nc", "--json")
+    assert r.exit_code == 0 and "stellar_mass_sigma" in json.loads(r.output)
+    # the same run stopped (max_steps) between its two snapshots
+    half = int(0.75 * (ds.sizes["time"] - 1))
+    r = cli("sph", "run", "configs/sph/sf_box.yaml", "-o", out, *box, "--force",
+            "--set", f"max_steps={half}")  # fmt: skip
+    assert r.exit_code == 1 and "max_steps" in r.output
+    assert sorted(p.name for p in out.glob("snapshot_*")) == ["snapshot_000.hdf5"]
+    ds = open_dataset(out / "diagnostics.nc")
+    assert ds.attrs["complete"] == 0 and ds.attrs["outputs_written"] == 1
+    r = cli("sph", "plot-box", out / "diagnostics.nc", "--json")
+    assert r.exit_code == 2
+    assert "is of an incomplete run: it ends at t = 0.01 of t_end = 0.02" in r.output
+    # a file of an earlier version (no `complete` attribute) is judged by its end time
+    del ds.attrs["complete"]
+    ds.to_netcdf(tmp_path / "old.nc", engine="h5netcdf")
+    r = cli("sph", "plot-box", tmp_path / "old.nc")
+    assert r.exit_code == 2 and "incomplete run" in r.output
