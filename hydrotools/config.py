@@ -300,7 +300,12 @@ def _deepcopy(data: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping from ``path`` (an empty file is an empty mapping)."""
+    """Read a YAML mapping from ``path``.
+
+    A file with no content (empty, or only comments) is refused: it is almost always a
+    mistake (a config not yet written, the wrong file), and taking it as "every default"
+    would silently run the default problem. ``{}`` asks for every default explicitly.
+    """
     path = Path(path)
     try:
         text = path.read_text()
@@ -311,7 +316,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     except yaml.YAMLError as exc:
         raise ConfigError("", f"{path} is not valid YAML: {exc}") from None
     if data is None:
-        return {}
+        raise ConfigError(
+            "", f"config file {path} is empty; write {{}} in it to take every default"
+        )
     if not isinstance(data, dict):
         raise ConfigError("", f"{path} must hold a mapping of keys, not {type(data).__name__}")
     return data

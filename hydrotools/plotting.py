@@ -15,6 +15,7 @@ import numpy as np
 import xarray as xr
 
 from hydrotools.cooling.cooling import CHANNEL_NAMES
+from hydrotools.cooling.tables import table_point
 from hydrotools.io import atomic_path
 
 
@@ -35,15 +36,16 @@ def plot_cooling_curves(
     table : xarray.Dataset
         A table from ``hydrotools cooling table``.
     selections : sequence of (redshift, n_H)
-        Table points to draw (nearest table values are used); the first one also gets every
-        channel drawn in the left panel.
+        Table points to draw (:func:`hydrotools.cooling.tables.table_point`: one of the
+        table's redshifts, the grid n_H nearest a value within its range, else InputError);
+        the first one also gets every channel drawn in the left panel.
     path : Path
         PNG to write.
     """
+    points = [table_point(table, z, n) for z, n in selections]  # refused before drawing
     fig, (ax_ch, ax_all) = plt.subplots(1, 2, figsize=(13, 5.2), sharey=True)
     T = table["T"].values
-    z0, n0 = selections[0]
-    first = table.sel(redshift=z0, n_H=n0, method="nearest")
+    first = points[0]
     colours = plt.cm.tab20(np.linspace(0, 1, 20))
     for k, name in enumerate(CHANNEL_NAMES):
         v = first[name].values
@@ -60,8 +62,7 @@ def plot_cooling_curves(
         f"channels at z = {float(first.redshift):g}, n_H = {float(first.n_H):.3g} cm$^{{-3}}$"
     )
     ax_ch.legend(fontsize=7, ncol=2, loc="lower right")
-    for z, n in selections:
-        sel = table.sel(redshift=z, n_H=n, method="nearest")
+    for sel in points:
         label = f"z = {float(sel.redshift):g}, n_H = {float(sel.n_H):.3g} cm$^{{-3}}$"
         (line,) = ax_all.loglog(T, sel["cooling"].values, "-", lw=1.6, label=label)
         heat = sel["heating"].values

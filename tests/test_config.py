@@ -112,7 +112,9 @@ def test_bad_files(tmp_path):
         load_config(CoolingConfig, write(tmp_path, "a: [1, 2\n"))
     with pytest.raises(ConfigError, match="mapping"):
         load_config(CoolingConfig, write(tmp_path, "- 1\n- 2\n"))
-    assert load_config(CoolingConfig, write(tmp_path, "")) == CoolingConfig()
+    with pytest.raises(ConfigError, match="is empty"):  # issue 19: not "every default"
+        load_config(CoolingConfig, write(tmp_path, ""))
+    assert load_config(CoolingConfig, write(tmp_path, "{}\n")) == CoolingConfig()
 
 
 def test_describe_round_trips(tmp_path):

@@ -178,13 +178,14 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
     "--nH",
     "nH",
     multiple=True,
-    help="n_H [cm^-3] to draw (repeatable; nearest table value). Default: nearest to 1e-3.",
+    help="n_H [cm^-3] to draw (repeatable; the nearest grid value, within the table's range)."
+    " Default: nearest to 1e-3.",
 )
 @click.option(
     "--redshift",
     "redshifts",
     multiple=True,
-    help="Redshift to draw (repeatable; nearest). Default: every redshift in the table.",
+    help="Redshift to draw (repeatable; one of the table's). Default: every redshift in it.",
 )
 @output_options
 def plot_cmd(table_path, nH, redshifts, output, force):

@@ -163,6 +163,38 @@ def build_table(
     return ds
 
 
+def table_point(ds: xr.Dataset, redshift: float, nH: float) -> xr.Dataset:
+    """The table's curve over T at one of its redshifts and the grid n_H nearest ``nH``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A table from :func:`build_table`.
+    redshift : float
+        Must be one of the table's redshifts (to 1e-6): a curve at another redshift is not
+        in the table, and the nearest one would be a curve of other physics.
+    nH : float
+        Hydrogen density [cm^-3] within the table's n_H range; the nearest grid value is
+        taken (the returned ``n_H`` coordinate says which).
+
+    Raises
+    ------
+    InputError
+        For a redshift the table lacks or an n_H off its range, naming what it holds.
+    """
+    zs = np.atleast_1d(ds["redshift"].values)
+    if not np.any(np.abs(zs - redshift) <= 1e-6):
+        raise InputError(
+            f"redshift {redshift!r} is not in the table (it holds "
+            f"{', '.join(f'{z:g}' for z in zs)}); build one with --redshift {redshift:g}"
+        )
+    grid = ds["n_H"].values
+    lo, hi = float(grid.min()), float(grid.max())
+    if not (lo * (1 - 1e-9) <= nH <= hi * (1 + 1e-9)):
+        raise InputError(f"n_H = {nH!r} cm^-3 lies off the table ({lo:g} to {hi:g} cm^-3)")
+    return ds.sel(redshift=redshift, n_H=nH, method="nearest")
+
+
 # -- lookup -------------------------------------------------------------------------------------
 _TINY = 1e-300
 

@@ -7,6 +7,7 @@ from typing import ClassVar
 
 from hydrotools.config import (
     ConfigError,
+    fraction,
     non_negative,
     one_of,
     open_unit_interval,
@@ -39,7 +40,11 @@ class SchemeConfig:
     beta: float = param(2.0, doc="Monaghan beta", check=non_negative)
     balsara: bool = param(True, doc="Balsara switch")
     formulation: str = param("entropy", doc="entropy | energy", check=one_of("entropy", "energy"))
-    courant: float = param(0.3, doc="dt = courant min(H / v_sig)", check=positive)
+    # H is the support radius, so at courant = 1 a signal crosses a whole kernel in one step;
+    # beyond it the KDK step is not stable and the run ends in "time step collapsed" later.
+    # Codes run far below it: GADGET-2's CourantFac (the same H / v_sig) is set to 0.1-0.3,
+    # SWIFT's example parameter files take CFL_condition 0.1.
+    courant: float = param(0.3, doc="dt = courant min(H / v_sig), in (0, 1]", check=fraction)
     time_steps: str = param(
         "global",
         doc="global (one Courant step for all) | individual (power-of-two bins, limiter)",
