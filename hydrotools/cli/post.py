@@ -455,6 +455,9 @@ def cooling_cmd(
     table = None
     if table_path is not None:
         table = CoolingTableLookup(open_dataset(table_path), model.redshift)
+        table.check_model(
+            model, str(table_path), ("--hydrogen-fraction", "--uvb"), "the command has"
+        )
     gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
     with _progress(gas.sizes["particle"], "cooling") as bar:
         ds = cooling_per_particle(gas, model, table, progress=bar)

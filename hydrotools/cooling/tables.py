@@ -250,6 +250,37 @@ class CoolingTableLookup:
         self.nH_range = (float(ds["n_H"].values[0]), float(ds["n_H"].values[-1]))
         self.T_range = (float(ds["T"].values[0]), float(ds["T"].values[-1]))
 
+    def check_model(
+        self,
+        model: CoolingModel,
+        source: str = "the table",
+        keys: tuple[str, str] = ("hydrogen_fraction", "uvb"),
+        declared: str = "the model has",
+    ) -> None:
+        """Refuse a table built for other gas than ``model``'s (its X or UV background).
+
+        The rates of a table hold only for the X and UV background it was built with; used
+        with another model they would be silently wrong, and the output would record the
+        model's. ``keys`` name X and the UV background where the caller declares them
+        (config keys, command-line options), ``declared`` who declares them.
+
+        Raises
+        ------
+        DataFileError
+            Naming the table's value and the caller's key and value.
+        """
+        X_key, uvb_key = keys
+        X = model.hydrogen_fraction
+        if not abs(self.hydrogen_fraction - X) <= 1e-9:
+            raise DataFileError(
+                f"{source} was made with X = {self.hydrogen_fraction!r}; {declared} {X_key} = {X!r}"
+            )
+        if self.uv_background_name != model.uvb.name:
+            raise DataFileError(
+                f"{source} was made with the UV background {self.uv_background_name!r}; "
+                f"{declared} {uvb_key} = {model.uvb.name!r}"
+            )
+
     @property
     def packed(self) -> np.ndarray:
         """The table as one flat float64 array for the numba kernels taking ``lookup``

@@ -30,6 +30,82 @@ def require(ds: xr.Dataset, names: list[str], what: str) -> None:
         )
 
 
+#: fields that are positive by definition: a value <= 0 is as wrong as a NaN
+POSITIVE = frozenset(
+    {"Masses", "SmoothingLength", "Density", "InternalEnergy", "Pressure", "Entropy"}
+)
+
+
+class BadValues:
+    """Count, over the chunks of one pass, the values that would make a result wrong.
+
+    A value is bad when it is not finite (NaN, inf; for vectors, any component), or <= 0 in
+    a field of :data:`POSITIVE`. Call the object on every chunk (as :func:`chunks` yields
+    them, in order), then :meth:`refuse`: the counts cover the whole file, so the message
+    says how much of it is damaged, not just where the first bad value sits.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The particles (for the file and particle type in the message).
+    names : list of str
+        The fields to check.
+    """
+
+    def __init__(self, ds: xr.Dataset, names: list[str]) -> None:
+        self.ds = ds
+        self.counts = dict.fromkeys(names, 0)
+        self.first: dict[str, tuple[int, float]] = {}
+        self.done = 0
+
+    def __call__(self, part: dict[str, np.ndarray]) -> bool:
+        """Count the bad values of one chunk; True if it has none (and the pass has had none:
+        once a bad value is seen, the work of the pass is wasted, only the counting goes on)."""
+        n = 0
+        for name in self.counts:
+            a = part[name]
+            n = len(a)
+            bad = ~np.isfinite(a)
+            if name in POSITIVE:
+                bad |= ~(a > 0)
+            if bad.ndim > 1:
+                bad = bad.any(axis=tuple(range(1, bad.ndim)))
+            count = int(bad.sum())
+            if count:
+                self.counts[name] += count
+                k = int(np.argmax(bad))
+                self.first.setdefault(name, (self.done + k, float(np.ravel(a[k])[0])))
+        self.done += n
+        return not self.first
+
+    def refuse(self, what: str) -> None:
+        """Raise if any chunk had a bad value.
+
+        Raises
+        ------
+        InputError
+            Naming the file, each field with bad values, their count and the first one.
+        """
+        bad = {k: c for k, c in self.counts.items() if c}
+        if not bad:
+            return
+        t = self.ds.attrs.get("particle_type", 0)
+        total = self.ds.sizes["particle"]
+        parts = []
+        for name, count in bad.items():
+            index, value = self.first[name]
+            rule = "finite and > 0" if name in POSITIVE else "finite"
+            parts.append(
+                f"PartType{t}/{name} has {count} of {total} values that are not {rule} "
+                f"(the first, {value!r}, at particle {index})"
+            )
+        raise InputError(
+            f"{self.ds.attrs.get('source', 'snapshot')}: {'; '.join(parts)}; {what} with them "
+            "would hold NaN or inf, so nothing was written (the file or the run that wrote "
+            "it is damaged)"
+        )
+
+
 def chunks(ds: xr.Dataset, names: list[str], size: int) -> Iterator[dict[str, np.ndarray]]:
     """Load ``names`` of ``ds`` ``size`` particles at a time (numpy arrays)."""
     n = ds.sizes["particle"]

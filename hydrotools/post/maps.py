@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from hydrotools.errors import InputError
-from hydrotools.post.chunked import chunks, require
+from hydrotools.post.chunked import BadValues, chunks, require
 from hydrotools.sph.kernels import KERNELS, evaluate, kernel_values
 
 _JIT = {"cache": True, "nogil": True}
@@ -223,6 +223,12 @@ def sph_map(
     xarray.Dataset
         ``column_density`` [g cm^-2] (projection) or ``density`` [g cm^-3] (slice), and
         ``<field>`` mass-weighted means in their units, over ``(x, y)`` pixel centres [cm].
+
+    Raises
+    ------
+    InputError
+        For a missing field, a bad width, or values that would put NaN or inf into the map
+        (:class:`~hydrotools.post.chunked.BadValues`: counted over the whole file).
     """
     need = ["Coordinates", "Masses", "SmoothingLength", *fields]
     require(gas, need, "a map")
@@ -246,7 +252,10 @@ def sph_map(
     table = projected_kernel_table(kernel)
     maps = np.zeros((len(fields) + 1, npix, npix))
     done = 0
+    check = BadValues(gas, list(dict.fromkeys(need)))
     for part in chunks(gas, list(dict.fromkeys(need)), chunk_size):
+        if not check(part):
+            continue
         x = part["Coordinates"]
         m = part["Masses"]
         vals = np.stack([part[f] for f in fields], 1) if fields else np.zeros((len(m), 0))
@@ -282,6 +291,7 @@ def sph_map(
         done += len(m)
         if progress is not None:
             progress(done)
+    check.refuse("a map")
     names = "xyz"
     coords = {
         "x": (

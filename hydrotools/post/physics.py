@@ -72,7 +72,9 @@ def cooling_per_particle(
         Hydrogen fraction, UV background and redshift.
     table : CoolingTableLookup, optional
         Take Lambda_net from this table (bilinear in log n_H, log T) instead of solving the
-        rates directly; the abundances and T are solved directly either way.
+        rates directly; the abundances and T are solved directly either way. It must have
+        been built with the model's X and UV background
+        (:meth:`~hydrotools.cooling.tables.CoolingTableLookup.check_model`).
     chunk_size : int
         Particles evaluated at a time.
     progress : callable, optional
@@ -89,6 +91,8 @@ def cooling_per_particle(
     """
     need = ["ParticleIDs", "Density", "InternalEnergy"]
     require(gas, need, "post cooling")
+    if table is not None:
+        table.check_model(model)
     X = model.hydrogen_fraction
     with_mass = "Masses" in gas
     names = [*need, "Masses"] if with_mass else need

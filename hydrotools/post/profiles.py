@@ -11,7 +11,7 @@ import numpy as np
 import xarray as xr
 
 from hydrotools.errors import InputError
-from hydrotools.post.chunked import chunks, require
+from hydrotools.post.chunked import BadValues, chunks, require
 
 
 def _offsets(x: np.ndarray, center: np.ndarray, box: np.ndarray, periodic: bool) -> np.ndarray:
@@ -60,7 +60,14 @@ def profile(
     xarray.Dataset
         Over ``r`` (bin centres [cm], with ``r_lo``, ``r_hi`` edges): ``mass`` [g],
         ``count``, ``density`` (mass / shell volume [g cm^-3]) or ``surface_density``
-        (mass / annulus area [g cm^-2]) for cylinders, and each field's mass-weighted mean.
+        (mass / annulus area [g cm^-2]) for cylinders, and each field's mass-weighted mean
+        (NaN in empty bins).
+
+    Raises
+    ------
+    InputError
+        For a missing field, bad bins, or values that would put NaN or inf into the bins
+        (:class:`~hydrotools.post.chunked.BadValues`: counted over the whole file).
     """
     require(ds, ["Coordinates", "Masses", *fields], "a profile")
     box = np.asarray(ds.attrs["box_cm"], dtype=float)
@@ -74,7 +81,10 @@ def profile(
     count = np.zeros(bins)
     sums = np.zeros((len(fields), bins))
     done = 0
-    for part in chunks(ds, ["Coordinates", "Masses", *fields], chunk_size):
+    check = BadValues(ds, list(dict.fromkeys(["Coordinates", "Masses", *fields])))
+    for part in chunks(ds, list(dict.fromkeys(["Coordinates", "Masses", *fields])), chunk_size):
+        if not check(part):
+            continue
         d = _offsets(part["Coordinates"], center, box, periodic)
         m = part["Masses"]
         keep = np.ones(len(m), dtype=bool)
@@ -95,6 +105,7 @@ def profile(
         done += len(m)
         if progress is not None:
             progress(done)
+    check.refuse("a profile")
     lo, hi = edges[:-1], edges[1:]
     coords = {
         "r": ("r", 0.5 * (lo + hi), {"units": "cm", "long_name": "bin centre radius"}),

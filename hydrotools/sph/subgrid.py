@@ -55,7 +55,7 @@ from hydrotools.cooling.cooling import NO_LOOKUP, net_cooling_state, temperature
 from hydrotools.cooling.equilibrium import P_X
 from hydrotools.cooling.evolve import cool_isochoric_with, cooling_time
 from hydrotools.cooling.tables import CoolingTableLookup
-from hydrotools.errors import ConvergenceError, DataFileError, InputError
+from hydrotools.errors import ConvergenceError, InputError
 from hydrotools.io.datasets import open_dataset
 from hydrotools.sfr.sh03 import (
     N_S,
@@ -252,18 +252,9 @@ class Subgrid:
         if not path.is_file():
             raise InputError(f"physics.cooling_table: {path} does not exist")
         ds = open_dataset(path)
-        gas = self.cfg.gas
-        lk = CoolingTableLookup(ds, gas.redshift)
-        if not abs(lk.hydrogen_fraction - gas.hydrogen_fraction) <= 1e-9:
-            raise DataFileError(
-                f"{path} was made with X = {lk.hydrogen_fraction!r}; the run declares "
-                f"physics.gas.hydrogen_fraction = {gas.hydrogen_fraction!r}"
-            )
-        if lk.uv_background_name != self.cooling.uvb.name:
-            raise DataFileError(
-                f"{path} was made with the UV background {lk.uv_background_name!r}; the run "
-                f"declares physics.gas.uvb = {gas.uvb!r} ({self.cooling.uvb.name!r})"
-            )
+        lk = CoolingTableLookup(ds, self.cfg.gas.redshift)
+        keys = ("physics.gas.hydrogen_fraction", "physics.gas.uvb")
+        lk.check_model(self.cooling, str(path), keys, "the run declares")
         self.lookup = lk.packed
         self.nH_range = lk.nH_range
 
