@@ -21,7 +21,7 @@ from hydrotools.cooling import cooling as _cool
 from hydrotools.cooling import equilibrium as _eq
 from hydrotools.cooling import evolve as _ev
 from hydrotools.cooling.rates import build_rate_table
-from hydrotools.cooling.uvb import NoUVB, UVBackground, uvb_from_name
+from hydrotools.cooling.uvb import NoUVB, UVBackground, uvb_from_name, uvb_name
 from hydrotools.errors import ConfigError, ConvergenceError, InputError
 from hydrotools.units import flat_broadcast, positive_finite, to_cgs
 
@@ -296,7 +296,9 @@ class Gas:
 
     hydrogen_fraction: float = param(0.76, doc="hydrogen mass fraction X", check=open_unit_interval)
     uvb: str = param(
-        "none", doc="UV background: none, katz96, treecool (the packaged table) or a file path"
+        "none",
+        doc="UV background: none, katz96, treecool (the packaged table) or a file path",
+        check=uvb_name,
     )
     redshift: float = param(
         0.0, doc="redshift of the UV background and Compton term", check=(finite, non_negative)

@@ -276,6 +276,14 @@ def packaged_treecool() -> Path:
 UVB_NAMES = ("none", "katz96", "treecool")
 
 
+def uvb_name(name: str) -> str | None:
+    """The config check of a UV background: one of :data:`UVB_NAMES` or an existing file
+    (a typo is refused when the config is read, not when a run starts cooling)."""
+    if name in UVB_NAMES or Path(name).is_file():
+        return None
+    return f"unknown UV background {name!r}: use one of {', '.join(UVB_NAMES)} or a TREECOOL file"
+
+
 def uvb_from_name(name: str) -> UVBackground:
     """``"none"``, ``"katz96"``, ``"treecool"`` (the packaged table) or a TREECOOL file path."""
     if name == "none":
