@@ -231,15 +231,18 @@ class SPHField:
 
     def sums(
         self,
-        f: np.ndarray,
+        values: np.ndarray,
         points: np.ndarray | None = None,
     ) -> dict[str, np.ndarray]:
-        """Every SPH sum of ``f`` at the particles (``points`` None) or at ``points``.
+        """Every SPH sum of a field, given by its ``values`` at the particles, evaluated at
+        the particles (``points`` None) or at ``points``.
 
         Parameters
         ----------
-        f : numpy.ndarray, shape (N,) or (N, K)
-            The field at the particles (any unit U).
+        values : numpy.ndarray, shape (N,) or (N, K)
+            The field's values at the particles, in their order (any unit U), e.g.
+            ``gas["InternalEnergy"].values`` of the Dataset the field came from; not a name
+            (an SPHField holds no fields, only the particles).
         points : numpy.ndarray, shape (M, 3), optional
             Targets (inside the box when periodic; wrapped into it).
 
@@ -248,9 +251,25 @@ class SPHField:
         dict of str to numpy.ndarray
             ``interpolant`` [U] (M, K), ``density`` [M L^-dim] (M,), ``gradient_plain``,
             ``gradient_phi1``, ``gradient_phirho`` [U / L] (M, K, 3) and ``laplacian``
-            [U / L^2] (M, K); K = 1 when ``f`` was 1-D (the K axis is kept).
+            [U / L^2] (M, K); K = 1 when ``values`` was 1-D (the K axis is kept).
+
+        Raises
+        ------
+        InputError
+            For a name instead of values, values not one row per particle, or a point
+            outside every particle's kernel.
         """
-        f = np.asarray(f, dtype=np.float64)
+        if isinstance(values, str):
+            raise InputError(
+                "sums takes the field's values at the particles, not its name: "
+                f"sums(gas[{values!r}].values)"
+            )
+        f = np.asarray(values, dtype=np.float64)
+        if f.ndim not in (1, 2) or len(f) != len(self.pos):
+            raise InputError(
+                f"sums needs values of shape ({len(self.pos)},) or ({len(self.pos)}, K), one "
+                f"row per particle; got {f.shape}"
+            )
         f2 = f.reshape(len(self.pos), -1)
         if points is None:
             return self._run(self.pos, self.H, f2, self.rho, False, f2)
