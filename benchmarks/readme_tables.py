@@ -44,6 +44,12 @@ ROOT = Path(__file__).resolve().parent.parent
 BOXES = ("sf_box", "wind_box", "katz96_box")
 
 
+def _e(x: float) -> str:
+    """``3.8e-4``: two significant digits, the exponent without padding."""
+    mantissa, exponent = f"{x:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
 def _v(summary: xr.Dataset, name: str) -> float:
     if name not in summary:
         raise KeyError(f"summary.nc has no {name!r}: is it from the default pipeline?")
@@ -91,15 +97,15 @@ def default_run_table(summary: xr.Dataset, pipeline: Mapping[str, Any]) -> list[
         (
             f"Sod 3-D ({sod3d_set.get('resolution', '?')} per unit length, "
             f"{sod3d_set.get('cross_section', '?')} across, glass) L1(rho); energy drift",
-            f"{v('sod3d_L1_rho'):.3f}; {v('sod3d_energy_drift'):.1e}",
+            f"{v('sod3d_L1_rho'):.3f}; {_e(v('sod3d_energy_drift'))}",
         ),
         (
             f"Sedov 3-D {sedov_n}^3: density-peak radius / exact - 1; energy drift",
-            f"{v('sedov3d_radius_error'):.3f}; {v('sedov3d_energy_drift'):.1e}",
+            f"{v('sedov3d_radius_error'):.3f}; {_e(v('sedov3d_energy_drift'))}",
         ),
         (
             "Gresho 2-D 64^2 at t = 1: L1(v_phi); energy drift",
-            f"{v('gresho2d_L1_v_phi'):.3f}; {v('gresho2d_energy_drift'):.1e}",
+            f"{v('gresho2d_L1_v_phi'):.3f}; {_e(v('gresho2d_energy_drift'))}",
         ),
         (
             f"cooling box {c_n}^3: final T / parcel model - 1; max error where T is smooth",
