@@ -70,9 +70,11 @@ def test_in_memory_run_holds_what_a_run_writes(tmp_path, monkeypatch):
         disk = open_dataset(f)
         xr.testing.assert_identical(ds, disk.drop_attrs(deep=False).assign_attrs(ds.attrs))
         assert {k: disk.attrs[k] for k in ds.attrs} == ds.attrs
-    diag = open_dataset(tmp_path / "run" / "diagnostics.nc").drop_attrs(deep=False)
-    xr.testing.assert_identical(in_memory.diagnostics, diag)
-    assert in_memory.steps == on_disk.steps == diag.sizes["time"] - 1
+    disk = open_dataset(tmp_path / "run" / "diagnostics.nc")
+    mem = in_memory.diagnostics
+    xr.testing.assert_identical(mem.drop_attrs(deep=False), disk.drop_attrs(deep=False))
+    assert {k: disk.attrs[k] for k in mem.attrs} == mem.attrs  # complete, t_end, outputs...
+    assert in_memory.steps == on_disk.steps == disk.sizes["time"] - 1
 
 
 def test_resume_refuses_changed_output_times(tmp_path):
