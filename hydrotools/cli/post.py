@@ -26,7 +26,14 @@ from hydrotools.cli.common import (
     png_option,
 )
 from hydrotools.config import describe
-from hydrotools.io import add_to_copy, check_output, open_dataset, open_snapshot, write_dataset
+from hydrotools.io import (
+    add_to_copy,
+    check_not_input,
+    check_output,
+    open_dataset,
+    open_snapshot,
+    write_dataset,
+)
 from hydrotools.io.readers import PARTICLE_TYPES, UNIT_KEYS, Snapshot
 
 #: Show a progress bar from this many particles on.
@@ -265,6 +272,7 @@ def map_cmd(
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, png], snap.meta.files)
     has_H = "SmoothingLength" in snap.fields(ptype)
     names = ["Coordinates", "Masses", *(["SmoothingLength"] if has_H else []), *fields]
     gas = snap.particles(ptype, names)
@@ -363,6 +371,7 @@ def profile_cmd(
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, png], snap.meta.files)
     ds_in = snap.particles(ptype, ["Coordinates", "Masses", *fields])
     with _progress(ds_in.sizes["particle"], "profile") as bar:
         ds = profile(
@@ -472,6 +481,7 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     if png is not None:
         check_output(png, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, png], snap.meta.files)
     gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
     model = _cooling_model(snap, uvb, redshift, X)
     # two passes over the particles: the extent of (rho, T), then the histogram
@@ -540,11 +550,15 @@ def cooling_cmd(
     if into_copy is not None:
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, into_copy], [*snap.meta.files, table_path])
     cfg = load(CoolingConfig, config_path, _gas_overrides(snap, overrides, uvb, redshift, X))
     model = cfg.model()
     table = None
     if table_path is not None:
         table = CoolingTableLookup(open_dataset(table_path), model.redshift)
+        table.check_model(
+            model, str(table_path), ("--hydrogen-fraction", "--uvb"), "the command has"
+        )
     gas = snap.particles(0, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
     with _progress(gas.sizes["particle"], "cooling") as bar:
         ds = cooling_per_particle(gas, model, table, progress=bar)
@@ -670,6 +684,7 @@ def sfr_cmd(
     if into_copy is not None:
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
+    check_not_input([output, into_copy], [*snap.meta.files, config_path])
     extra = _gadget_sh03_overrides(snap) if snapshot_parameters else []
     cfg = load(SFRConfig, config_path, _gas_overrides(snap, (*extra, *overrides), uvb, redshift, X))
     differing = [] if snapshot_parameters else _differing_snapshot_parameters(snap, cfg)

@@ -15,7 +15,7 @@ from hydrotools.cli.common import (
     run_progress,
 )
 from hydrotools.errors import InputError
-from hydrotools.io import check_output, read_snapshot
+from hydrotools.io import check_not_input, check_output, read_snapshot
 from hydrotools.shipped import find_config
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
@@ -83,6 +83,7 @@ def compare_cmd(snapshot, problem, png, force, as_json):
     """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
     if png is not None:
         check_output(png, force)
+    check_not_input([png], [snapshot])
     snap = read_snapshot(snapshot)
     if problem is None:
         problem = snapshot_problem(snap, snapshot)
@@ -133,10 +134,11 @@ def plot_box_cmd(diagnostics, png, force, as_json):
 
     if png is not None:
         check_output(png, force)
+    check_not_input([png], [diagnostics])
     if not diagnostics.is_file():
         raise InputError(f"diagnostics file {diagnostics} does not exist")
     ds = open_dataset(diagnostics)
-    checks = box_checks(ds)
+    checks = box_checks(ds, str(diagnostics))
     if as_json:
         click.echo(json.dumps(checks, indent=2))
     else:
