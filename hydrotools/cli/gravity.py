@@ -12,7 +12,7 @@ from hydrotools.cli.common import command_line
 from hydrotools.errors import InputError
 from hydrotools.gravity import samples
 from hydrotools.gravity.accuracy import force_errors
-from hydrotools.io import check_output, open_snapshot, write_dataset
+from hydrotools.io import check_not_input, check_output, open_snapshot, write_dataset
 
 #: default softening: this fraction of the mean interparticle spacing
 SOFTENING_PER_SPACING = 0.02
@@ -114,8 +114,8 @@ def gravity() -> None:
     help="Random targets compared (the reference costs O(targets x particles)).",
 )
 @click.option(
-    "-o",
-    "--output",
+    "--save",
+    "output",
     type=click.Path(dir_okay=False, path_type=Path),
     default=None,
     help="Also write the errors (netCDF4; per target and the percentiles).",
@@ -156,6 +156,7 @@ def check_cmd(
     for path in (output, png):
         if path is not None:
             check_output(path, force)
+    check_not_input([output, png], [snapshot] if snapshot is not None else [])
     periodic = method == "treepm"
     rng = np.random.default_rng(seed)
     if snapshot is not None:

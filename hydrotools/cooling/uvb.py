@@ -281,6 +281,9 @@ def uvb_name(name: str) -> str | None:
     (a typo is refused when the config is read, not when a run starts cooling)."""
     if name in UVB_NAMES or Path(name).is_file():
         return None
+    path = Path(name)
+    if path.suffix or path.parent != Path("."):
+        return f"the UV background file {name} does not exist"
     return f"unknown UV background {name!r}: use one of {', '.join(UVB_NAMES)} or a TREECOOL file"
 
 

@@ -39,7 +39,18 @@ def _snapshot(path, pos, mass, periodic=True):
 
 def test_check_prints_and_writes_the_percentiles(tmp_path):
     out, png = tmp_path / "r.nc", tmp_path / "r.png"
-    args = ["gravity", "check", "-n", "4096", "--targets", "50", "-o", str(out), "--png", str(png)]
+    args = [
+        "gravity",
+        "check",
+        "-n",
+        "4096",
+        "--targets",
+        "50",
+        "--save",
+        str(out),
+        "--png",
+        str(png),
+    ]
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     assert "treepm against ewald: 4096 particles (uniform), 50 targets" in result.output
@@ -108,7 +119,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, setup, args, message):
         path = _snapshot(tmp_path / "s.hdf5", pos, mass, periodic=setup != "open")
         args = ["--snapshot", str(path), *args]
     out = tmp_path / "r.nc"
-    result = CliRunner().invoke(main, ["gravity", "check", "-n", "300", *args, "-o", str(out)])
+    result = CliRunner().invoke(main, ["gravity", "check", "-n", "300", *args, "--save", str(out)])
     assert result.exit_code == 2, result.output
     assert message in result.output
     assert len(result.output.strip().splitlines()) == 1
