@@ -2,6 +2,7 @@
 # Wildcards: cooling.redshifts, sfr.t0_star_Gyr and sph.sod_sweep.resolutions are sweeps: add a
 # value to add its jobs. Runs and boxes take `hydrotools sph run --set` overrides.
 results: results
+threads: 2                   # numba threads per job (see the README's "Threads")
 cooling:
   config: configs/cooling.yaml
   redshifts: [0.0, 3.0, 6.0]

@@ -3,16 +3,18 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import click
 import pytest
 from click.testing import CliRunner
 
 from hydrotools import __version__
-from hydrotools.cli import main
+from hydrotools.cli import common, main
 from hydrotools.cli.common import run_progress
 from hydrotools.io import open_dataset
 
+ROOT = Path(__file__).parents[1]
 SMALL = ["--set", "table.grid.nH_step_dex=2", "--set", "table.grid.T_step_dex=0.1"]
 
 
@@ -196,16 +198,13 @@ def test_plot_of_a_missing_table(tmp_path):
 
 
 def test_a_solver_failure_exits_1_with_its_message(tmp_path, monkeypatch):
-    import importlib
-
+    from hydrotools.cooling import parcel
     from hydrotools.errors import ConvergenceError
-
-    cli_cooling = importlib.import_module("hydrotools.cli.cooling")  # the module, not the group
 
     def fail(*args, **kwargs):
         raise ConvergenceError("the parcel integration failed")
 
-    monkeypatch.setattr(cli_cooling, "evolve_parcel", fail)
+    monkeypatch.setattr(parcel, "evolve_parcel", fail)  # the command imports it when it runs
     r = run("cooling", "evolve", "-o", tmp_path / "e.nc")
     assert r.exit_code == 1 and "the parcel integration failed" in r.output
     assert list(tmp_path.iterdir()) == []
@@ -297,8 +296,51 @@ def test_run_progress_follows_simulation_time(monkeypatch):
             shown.append((n, self.kw["item_show_func"](None)))
 
     monkeypatch.setattr(click, "progressbar", Bar)
+    monkeypatch.setattr(common, "_interactive", lambda: True)  # a terminal
     with run_progress("sph sod 1-D", 2.0) as progress:
         progress(1, 0.5, 0.1)
         progress(2, 0.5005, 0.1)  # still part 250: no update
         progress(3, 2.0, 0.25)
     assert shown == [(250, "step 1 t=0.5/2 dt=1.00e-01"), (750, "step 3 t=2/2 dt=2.50e-01")]
+
+
+def test_run_progress_in_a_log_prints_a_line_per_output_with_an_eta(monkeypatch, capsys):
+    """Without a terminal (a Snakemake log), `sph run` and `grid run` print a line at the
+    start and one per output time reached, with the elapsed time and an ETA from the rate
+    since the start."""
+    clock = iter([100.0, 100.0, 110.0, 130.0])  # perf_counter: start, t=0, t=1, t=2
+    monkeypatch.setattr(common.time, "perf_counter", lambda: next(clock))
+    monkeypatch.setattr(common, "_interactive", lambda: False)
+    with run_progress("sph sod 1-D", 2.0, outputs=(1.0, 2.0)) as progress:
+        progress(0, 0.0, 0.1)
+        progress(5, 0.5, 0.1)  # between outputs: no line
+        progress(10, 1.0, 0.1)
+        progress(20, 2.0, 0.1)
+    assert capsys.readouterr().err.splitlines() == [
+        "sph sod 1-D: step 0 at t = 0 of 2, 0 s elapsed",
+        "sph sod 1-D: output 1/2 at t = 1 of 2, step 10, 10 s elapsed, ETA 10 s",
+        "sph sod 1-D: output 2/2 at t = 2 of 2, step 20, 30 s elapsed",
+    ]
+
+
+def test_runs_and_tables_report_progress_in_logs(tmp_path):
+    """CliRunner's stderr is not a terminal: the commands print progress lines there."""
+    r = run(
+        "sph", "run", ROOT / "configs/sph/sod1d.yaml", "-o", tmp_path / "sph",
+        "--set", "resolution=50", "--set", "n_snapshots=2", "--set", "t_end=0.02",
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "output 1/2 at t = 0.01 of 0.02" in r.stderr and "ETA" in r.stderr
+    assert "output 2/2 at t = 0.02 of 0.02" in r.stderr
+    r = run(
+        "grid", "run", ROOT / "configs/grid/sod1d.yaml", "-o", tmp_path / "grid",
+        "--set", "cells=[50]", "--set", "n_outputs=2",
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "output 2/2 at t = " in r.stderr
+    r = run("cooling", "table", *SMALL, "-o", tmp_path / "t.nc")
+    assert r.exit_code == 0, r.output
+    lines = [line for line in r.stderr.splitlines() if line.startswith("cooling table: ")]
+    assert lines and lines[-1].startswith("cooling table: ") and "points" in lines[-1]
+    total = int(lines[-1].split()[2].split("/")[1])
+    assert lines[-1].split()[2] == f"{total}/{total}" and "elapsed" in lines[-1]

@@ -7,12 +7,16 @@ from pathlib import Path
 
 import click
 
-from hydrotools.compare import METHODS, PROBLEMS, compare, summary
+from hydrotools.cli.common import HydrotoolsCommand
 from hydrotools.errors import InputError
-from hydrotools.io import check_output
+
+#: :data:`hydrotools.compare.METHODS` and ``PROBLEMS``, named here so that --help need not
+#: import the engines (a test checks that they agree)
+METHODS = ("sph", "grid")
+PROBLEMS = ("sod", "kh")
 
 
-@click.command("compare")
+@click.command("compare", cls=HydrotoolsCommand)
 @click.argument("problem", type=click.Choice(PROBLEMS))
 @click.option(
     "--methods",
@@ -47,6 +51,9 @@ def compare_cmd(problem, methods, grid_cells, sph_resolution, output, force, as_
     sod: L1 norms of rho, v and P at t = 0.2; kh: the growth rate of the seeded mode against
     linear theory. Both: the wall-clock time each method took.
     """
+    from hydrotools.compare import compare, summary
+    from hydrotools.io import check_output
+
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
     if not chosen:
         raise InputError("--methods names no method")

@@ -3,30 +3,23 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import click
-import numpy as np
 
 from hydrotools.cli.common import (
+    HydrotoolsGroup,
     command_line,
     config_options,
+    count_progress,
     load,
     output_options,
 )
-from hydrotools.config import describe, parse_quantity
-from hydrotools.constants import YEAR
-from hydrotools.cooling import uvb_from_name
-from hydrotools.cooling.config import CoolingConfig
-from hydrotools.cooling.parcel import evolve_parcel
-from hydrotools.cooling.tables import build_table, log_grid
-from hydrotools.io import check_output, open_dataset, write_dataset
 
 UVB_HELP = "UV background: none, katz96, treecool (GADGET-4's table, shipped) or a TREECOOL path."
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def cooling() -> None:
     """Primordial H+He cooling from the Katz, Weinberg & Hernquist (1996) rates."""
 
@@ -43,6 +36,12 @@ def cooling() -> None:
 @output_options
 def table_cmd(config_path, overrides, uvb, redshifts, output, force):
     """Build an equilibrium cooling table over (redshift, n_H, T) and write it as netCDF."""
+    from hydrotools.config import describe
+    from hydrotools.cooling import uvb_from_name
+    from hydrotools.cooling.config import CoolingConfig
+    from hydrotools.cooling.tables import build_table, log_grid
+    from hydrotools.io import check_output, write_dataset
+
     extra = []
     if uvb is not None:
         extra.append(f"gas.uvb={uvb}")
@@ -55,7 +54,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
     T = log_grid(g.T_min, g.T_max, g.T_step_dex, "T", "K")
     uv = uvb_from_name(cfg.gas.uvb)
     total = len(cfg.table.redshifts) * nH.size * T.size
-    with click.progressbar(length=total, label="cooling table", file=sys.stderr) as bar:
+    with count_progress("cooling table", total, "points") as update:
         ds = build_table(
             cfg.gas.hydrogen_fraction,
             uv,
@@ -63,7 +62,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
             nH,
             T,
             cfg.rate_table_step_dex,
-            progress=bar.update,
+            progress=update,
         )
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
     click.echo(f"wrote {output} ({len(cfg.table.redshifts)} x {nH.size} x {T.size} points)")
@@ -80,6 +79,10 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
     """Print the equilibrium abundances and every cooling/heating channel at one (n_H, T)."""
+    from hydrotools.config import parse_quantity
+    from hydrotools.constants import YEAR
+    from hydrotools.cooling.config import CoolingConfig
+
     extra = [
         f"gas.{key}={value}"
         for key, value in (("uvb", uvb), ("redshift", redshift))
@@ -141,6 +144,12 @@ def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
 @output_options
 def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, output, force):
     """Cool a parcel at fixed density (implicit backward Euler) and write T(t), u(t)."""
+    from hydrotools.config import describe
+    from hydrotools.constants import YEAR
+    from hydrotools.cooling.config import CoolingConfig
+    from hydrotools.cooling.parcel import evolve_parcel
+    from hydrotools.io import check_output, write_dataset
+
     extra = [
         f"evolve.{key}={value}"
         for key, value in (("nH", nH), ("T0", T0), ("t_end", t_end))
@@ -164,7 +173,7 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
         f"in {ev.t_end:.4g} yr ({ds.attrs['steps']} steps)"
     )
     if plot_path is not None:
-        from hydrotools.plotting import plot_parcel  # matplotlib only when plotting
+        from hydrotools.plotting import plot_parcel
 
         plot_parcel(ds, plot_path)
         click.echo(f"wrote {plot_path}")
@@ -187,6 +196,12 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
 @output_options
 def plot_cmd(table_path, nH, redshifts, output, force):
     """Plot the cooling curve Lambda/n_H^2 against T, with every channel, from a table."""
+    import numpy as np
+
+    from hydrotools.config import parse_quantity
+    from hydrotools.io import check_output, open_dataset
+    from hydrotools.plotting import plot_cooling_curves
+
     check_output(output, force)
     ds = open_dataset(table_path)
     if "cooling" not in ds or "T" not in ds.coords:
@@ -196,7 +211,5 @@ def plot_cmd(table_path, nH, redshifts, output, force):
         float(z) for z in np.atleast_1d(ds["redshift"].values)
     ]
     selections = [(z, n) for n in nHs for z in zs]
-    from hydrotools.plotting import plot_cooling_curves  # matplotlib only when plotting
-
     plot_cooling_curves(ds, selections, output)
     click.echo(f"wrote {output}")

@@ -6,12 +6,16 @@ from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import command_line, load, prepare_run_folder, run_progress
-from hydrotools.grid.config import GridRunConfig
-from hydrotools.grid.simulation import floor_report, run
+from hydrotools.cli.common import (
+    HydrotoolsGroup,
+    command_line,
+    load,
+    prepare_run_folder,
+    run_progress,
+)
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def grid() -> None:
     """Eulerian finite-volume hydrodynamics on a uniform mesh (Godunov-type schemes)."""
 
@@ -40,11 +44,14 @@ def run_cmd(config_path, output, overrides, resume, force):
     Also writes diagnostics.nc (box totals, dt, floor counters per step). The floors and
     first-order fallbacks that acted are printed at the end.
     """
+    from hydrotools.grid.config import GridRunConfig
+    from hydrotools.grid.simulation import floor_report, output_times, run
+
     cfg = load(GridRunConfig, config_path, overrides)
     out = output or Path("results") / "grid" / config_path.stem
     prepare_run_folder(out, "output_*.nc", "outputs", resume, force, also=("diagnostics.nc",))
     label = f"grid {cfg.problem} {'x'.join(map(str, cfg.cells))}"
-    with run_progress(label, cfg.t_end) as progress:
+    with run_progress(label, cfg.t_end, output_times(cfg)[1:]) as progress:
         result = run(cfg, out, resume=resume, progress=progress, command=command_line())
     click.echo(
         f"wrote {cfg.n_outputs + 1} outputs and diagnostics.nc to {out} "

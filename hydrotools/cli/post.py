@@ -11,15 +11,21 @@ import json
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 import numpy as np
 
-from hydrotools.cli.common import command_line, config_options, load, output_options
-from hydrotools.config import describe
-from hydrotools.io import add_to_copy, check_output, open_dataset, open_snapshot, write_dataset
-from hydrotools.io.readers import PARTICLE_TYPES, UNIT_KEYS, Snapshot
+from hydrotools.cli.common import (
+    HydrotoolsGroup,
+    command_line,
+    config_options,
+    load,
+    output_options,
+)
+
+if TYPE_CHECKING:
+    from hydrotools.io.readers import Snapshot
 
 #: Show a progress bar from this many particles on.
 LARGE = 200_000
@@ -42,6 +48,9 @@ def SNAP(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def _open(snapshot: Path, units_text: str | None) -> Snapshot:
     """Open SNAPSHOT, with the --units unit system if given."""
+    from hydrotools.io import open_snapshot
+    from hydrotools.io.readers import UNIT_KEYS
+
     units = None
     if units_text is not None:
         try:
@@ -115,7 +124,7 @@ def _parameters(snapshot: Path, **kw: Any) -> dict[str, Any]:
     return {"snapshot": str(snapshot), **{k: v for k, v in kw.items() if v is not None}}
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def post() -> None:
     """Post-process snapshots of hydrotools, GADGET-2/4 and SWIFT (HDF5, one or many files).
 
@@ -128,6 +137,8 @@ def post() -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def info_cmd(snapshot, units_text, as_json):
     """What SNAPSHOT holds: code, particle counts, units, time/redshift, fields and units."""
+    from hydrotools.io.readers import PARTICLE_TYPES
+
     snap = _open(snapshot, units_text)
     m = snap.meta
     summary = {
@@ -211,6 +222,7 @@ def map_cmd(
     snapshot, units_text, ptype, axis, npix, width, center, fields, slice_at, output, png, force
 ):
     """Project (column density, mass-weighted means) or slice SNAPSHOT onto a square grid."""
+    from hydrotools.io import check_output, write_dataset
     from hydrotools.plotting import plot_post_map
     from hydrotools.post.maps import sph_map
 
@@ -300,6 +312,7 @@ def profile_cmd(
     force,
 ):
     """Mass-weighted radial or cylindrical profile of SNAPSHOT's particles."""
+    from hydrotools.io import check_output, write_dataset
     from hydrotools.plotting import plot_post_profile
     from hydrotools.post.profiles import profile
 
@@ -386,6 +399,7 @@ def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
 @_outputs
 def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     """Mass-weighted rho-T phase diagram of SNAPSHOT's gas (T from u, Katz96 equilibrium mu)."""
+    from hydrotools.io import check_output, write_dataset
     from hydrotools.plotting import plot_post_phase
     from hydrotools.post.physics import temperature
     from hydrotools.post.profiles import phase_diagram
@@ -434,6 +448,7 @@ def cooling_cmd(
 ):
     """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
     from hydrotools.cooling.tables import CoolingTableLookup
+    from hydrotools.io import add_to_copy, check_output, open_dataset, write_dataset
     from hydrotools.post.physics import cooling_per_particle
 
     check_output(output, force)
@@ -533,6 +548,8 @@ def sfr_cmd(
     The config is the `hydrotools sfr` one (configs/sh03.yaml; its uvb and redshift set the
     hot phase's cooling). A snapshot's own StarFormationRate is carried along and compared.
     """
+    from hydrotools.config import describe
+    from hydrotools.io import add_to_copy, check_output, write_dataset
     from hydrotools.post.physics import sfr_per_particle
     from hydrotools.sfr.config import SFRConfig
 

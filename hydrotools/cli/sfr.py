@@ -5,25 +5,25 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
-import numpy as np
 
-from hydrotools.cli.common import command_line, config_options, load, output_options
-from hydrotools.config import describe
+from hydrotools.cli.common import (
+    HydrotoolsGroup,
+    command_line,
+    config_options,
+    load,
+    output_options,
+)
 from hydrotools.errors import InputError
-from hydrotools.io import check_output, open_dataset, write_dataset
-from hydrotools.sfr.config import SFRConfig
-from hydrotools.sfr.kennicutt import kennicutt_relation
-from hydrotools.sfr.multiphase import evolve_multiphase
-from hydrotools.sfr.sh03 import effective_eos_dataset
-from hydrotools.sfr.winds import wind_speed
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def sfr() -> None:
     """Springel & Hernquist (2003) multiphase star formation (and Katz96's simple scheme)."""
 
 
 def _setup(config_path, overrides, extra=()):
+    from hydrotools.sfr.config import SFRConfig
+
     cfg = load(SFRConfig, config_path, (*overrides, *extra))
     return cfg, cfg.model()
 
@@ -33,6 +33,13 @@ def _setup(config_path, overrides, extra=()):
 @output_options
 def eos_cmd(config_path, overrides, output, force):
     """The quasi-static effective EOS over n_H, with the self-consistent threshold."""
+    import numpy as np
+
+    from hydrotools.config import describe
+    from hydrotools.io import check_output, write_dataset
+    from hydrotools.sfr.sh03 import effective_eos_dataset
+    from hydrotools.sfr.winds import wind_speed
+
     cfg, model = _setup(config_path, overrides)
     check_output(output, force)
     nH = np.logspace(np.log10(cfg.eos.nH_min), np.log10(cfg.eos.nH_max), cfg.eos.n_points)
@@ -54,6 +61,10 @@ def eos_cmd(config_path, overrides, output, force):
 @output_options
 def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
     """Evolve a multiphase parcel at fixed volume (stiff Radau integration)."""
+    from hydrotools.config import describe
+    from hydrotools.io import check_output, write_dataset
+    from hydrotools.sfr.multiphase import evolve_multiphase
+
     extra = [
         f"evolve.{k}={v}"
         for k, v in (("nH", nH), ("t_end", t_end), ("T_hot0", T_hot0), ("x0", x0))
@@ -75,6 +86,12 @@ def evolve_cmd(config_path, overrides, nH, t_end, T_hot0, x0, output, force):
 @output_options
 def kennicutt_cmd(config_path, overrides, output, force):
     """Sigma_SFR against Sigma_gas of self-gravitating sheets, beside Kennicutt (1998)."""
+    import numpy as np
+
+    from hydrotools.config import describe
+    from hydrotools.io import check_output, write_dataset
+    from hydrotools.sfr.kennicutt import kennicutt_relation
+
     cfg, model = _setup(config_path, overrides)
     check_output(output, force)
     lo = np.log10(model.nH_th) + 0.01
@@ -97,9 +114,11 @@ def kennicutt_cmd(config_path, overrides, output, force):
 @output_options
 def plot_cmd(path, output, force):
     """Plot a dataset written by `sfr eos`, `sfr evolve` or `sfr kennicutt`."""
+    from hydrotools import plotting
+    from hydrotools.io import check_output, open_dataset
+
     check_output(output, force)
     ds = open_dataset(path)
-    from hydrotools import plotting
 
     kinds = {
         "sh03_eos": plotting.plot_sh03_eos,

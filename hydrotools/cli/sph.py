@@ -7,15 +7,21 @@ from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import command_line, load, prepare_run_folder, run_progress
+from hydrotools.cli.common import (
+    HydrotoolsGroup,
+    command_line,
+    load,
+    prepare_run_folder,
+    run_progress,
+)
 from hydrotools.errors import InputError
-from hydrotools.io import check_output, read_snapshot
-from hydrotools.sph.config import SPHRunConfig
-from hydrotools.sph.diagnostics import PROBLEMS, compare, summary
-from hydrotools.sph.simulation import run
+
+#: the exact solutions of ``sph compare`` (:data:`hydrotools.sph.diagnostics.PROBLEMS`, named
+#: here so that --help need not import the solvers; a test checks that the two agree)
+PROBLEMS = ("sod", "sedov", "gresho")
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def sph() -> None:
     """GADGET-2 entropy SPH in small boxes: test problems against exact solutions."""
 
@@ -44,10 +50,14 @@ def sph() -> None:
 )
 def run_cmd(config_path, output, overrides, resume, force):
     """Run the problem of CONFIG_PATH, writing GADGET-4-format snapshots and diagnostics.nc."""
+    from hydrotools.sph.config import SPHRunConfig
+    from hydrotools.sph.simulation import run, snapshot_times
+
     cfg = load(SPHRunConfig, config_path, overrides)
     out = output or Path("results") / "sph" / config_path.stem
     prepare_run_folder(out, "snapshot_*.hdf5", "snapshots", resume, force)
-    with run_progress(f"sph {cfg.problem} {cfg.dim}-D", cfg.t_end) as progress:
+    label = f"sph {cfg.problem} {cfg.dim}-D"
+    with run_progress(label, cfg.t_end, snapshot_times(cfg)) as progress:
         r = run(cfg, out, resume=resume, progress=progress, command=command_line())
     p = r.particles
     click.echo(
@@ -72,6 +82,9 @@ def run_cmd(config_path, output, overrides, resume, force):
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
 def compare_cmd(snapshot, problem, output, force, as_json):
     """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
+    from hydrotools.io import check_output, read_snapshot
+    from hydrotools.sph.diagnostics import compare, summary
+
     if output is not None:
         check_output(output, force)
     result = compare(read_snapshot(snapshot), problem)
@@ -106,7 +119,7 @@ def compare_cmd(snapshot, problem, output, force, as_json):
 @click.option("--json", "as_json", is_flag=True, help="Print the check numbers as JSON.")
 def plot_box_cmd(diagnostics, output, force, as_json):
     """Check a subgrid test box (its DIAGNOSTICS.nc) against the stand-alone model."""
-    from hydrotools.io.datasets import open_dataset
+    from hydrotools.io import check_output, open_dataset
     from hydrotools.sph.boxes import box_checks, cooling_reference, run_config
 
     if output is not None:
@@ -163,6 +176,7 @@ def ic() -> None:
 @click.option("--force", is_flag=True, help="Overwrite the output if it exists.")
 def glass_cmd(dim, n_side, steps, n_ngb, seed, output, force):
     """Relax random positions into a glass in the unit periodic box (reusable as ic_file)."""
+    from hydrotools.io import check_output
     from hydrotools.sph.config import SchemeConfig
     from hydrotools.sph.ics import make_glass
     from hydrotools.sph.particles import SPHParams

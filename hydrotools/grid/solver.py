@@ -16,12 +16,10 @@ run reports every time they acted.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
-import numba
 import numpy as np
 
 from hydrotools.config import ConfigError, check_fields, one_of, param, positive
@@ -29,6 +27,7 @@ from hydrotools.errors import ConvergenceError, InputError
 from hydrotools.grid import kernels
 from hydrotools.grid.flux import FLUXES
 from hydrotools.grid.reconstruct import RECONSTRUCTIONS
+from hydrotools.threads import serial_below
 
 BOUNDARIES = ("periodic", "outflow", "reflecting")
 INTEGRATORS = ("muscl_hancock", "euler")
@@ -37,20 +36,6 @@ COUNTER_NAMES = ("density_floor", "pressure_floor", "first_order_fallback")
 #: below this many interior cells a step runs on one thread: a parallel region costs tens of
 #: microseconds, and milliseconds when the cores are shared with other processes
 PARALLEL_MIN_CELLS = 16384
-
-
-@contextlib.contextmanager
-def _threads_for(n_cells: int) -> Iterator[None]:
-    """Run the block's kernels on one thread when the mesh is too small to share out."""
-    if n_cells >= PARALLEL_MIN_CELLS:
-        yield
-        return
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(before)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -308,7 +293,7 @@ def evolve(
     ConvergenceError
         If the state becomes non-finite or ``max_steps`` is exceeded.
     """
-    with _threads_for(int(np.prod(mesh.cells))):
+    with serial_below(int(np.prod(mesh.cells)), PARALLEL_MIN_CELLS):
         return _evolve(U, mesh, scheme, t, t_target, counters, step_number, max_steps, on_step)
 
 

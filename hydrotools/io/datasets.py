@@ -23,6 +23,7 @@ from typing import Any
 
 import xarray as xr
 
+from hydrotools import interrupt
 from hydrotools._version import __version__
 from hydrotools.errors import DataFileError, InputError
 
@@ -37,24 +38,47 @@ def check_output(path: str | Path, force: bool) -> Path:
         raise InputError(f"{path} exists; pass --force to overwrite it")
     if path.exists() and path.is_dir():
         raise InputError(f"{path} is a directory, not a file")
-    path.parent.mkdir(parents=True, exist_ok=True)
+    check_folder(path.parent)
     return path
+
+
+def check_folder(folder: str | Path) -> Path:
+    """Create ``folder`` (and its parents) if needed and check that files can be made in it,
+    by making and removing one; a folder that cannot take the outputs raises InputError."""
+    folder = Path(folder)
+    above = next((p for p in (folder, *folder.parents) if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise InputError(f"cannot write into {folder}: {above} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".hydrotools-", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        raise InputError(f"cannot write into {folder}: {why}") from None
+    return folder
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
 
-    On any exception the temporary file is removed and ``path`` is left untouched.
+    On any exception the temporary file is removed and ``path`` is left untouched; so it is
+    when a Ctrl-C was swallowed meanwhile (:func:`hydrotools.interrupt.check`).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
     os.close(fd)
     tmp_path = Path(tmp)
     os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual mode
     try:
         yield tmp_path
+        interrupt.check()
         os.replace(tmp_path, path)
     finally:
         if tmp_path.exists():
@@ -130,5 +154,5 @@ def open_dataset(path: str | Path) -> xr.Dataset:
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             return ds.load()
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, RuntimeError, KeyError) as exc:  # h5py's for damaged files
         raise DataFileError(f"cannot read {path} as a netCDF4 dataset: {exc}") from None

@@ -13,6 +13,7 @@ import numpy as np
 import xarray as xr
 
 from hydrotools.errors import InputError
+from hydrotools.threads import in_this_thread
 
 #: One block at a time runs the numba kernels: they are parallel themselves, and numba's
 #: threading layers do not all accept parallel kernels launched from several threads at once
@@ -80,6 +81,7 @@ def per_particle(
 
     def block(*parts: np.ndarray) -> np.ndarray:
         with _KERNELS:
+            in_this_thread()
             res = func(dict(zip(names, parts, strict=True)))
             out = np.stack([np.asarray(res[k], dtype=np.float64) for k in outputs])
             done[0] += parts[0].size

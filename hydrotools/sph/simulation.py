@@ -30,7 +30,12 @@ from hydrotools.sph.particles import DECOUPLED_UNTIL, Particles, SPHParams
 from hydrotools.sph.step import compute_forces, conserved, courant_step, kdk_step, sort_by_cell
 from hydrotools.sph.subgrid import SFR, X_COLD, Stars, Subgrid, equilibrium_state
 from hydrotools.sph.timebins import advance
+from hydrotools.threads import serial_below
 from hydrotools.units import UnitSystem
+
+#: below this many gas particles a run steps on one thread (measured in
+#: ``benchmarks/bench_threads.py``: under it, a step is too short to share out)
+PARALLEL_MIN_PARTICLES = 4096
 
 
 def scheme_params(cfg: SPHRunConfig) -> SPHParams:
@@ -358,6 +363,10 @@ class SPHSimulation:
             If the step collapses below ``dt_min``, every gas particle turned into stars, or
             the run takes more than ``max_steps`` steps.
         """
+        with serial_below(self.particles.n, PARALLEL_MIN_PARTICLES):
+            self._advance(t_target, on_step)
+
+    def _advance(self, t_target: float, on_step: Callable[[dict[str, float]], None]) -> None:
         p, prm, cfg = self.particles, self.prm, self.cfg
         if cfg.scheme.time_steps == "individual":
 

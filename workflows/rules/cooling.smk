@@ -27,7 +27,7 @@ rule cooling_table:
         f"{RESULTS}/logs/cooling_table_{{uvb}}_z{{z}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/cooling_table_{{uvb}}_z{{z}}.tsv"
-    threads: 2
+    threads: THREADS
     shell:
         "NUMBA_NUM_THREADS={threads} hydrotools cooling table --config {input.config} "
         "--uvb {wildcards.uvb} --redshift {wildcards.z} -o {output} --force > {log} 2>&1"

@@ -63,7 +63,7 @@ rule sph_run:
         f"{RESULTS}/logs/sph_run_{{name}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/sph_run_{{name}}.tsv"
-    threads: 2
+    threads: THREADS
     shell:
         "NUMBA_NUM_THREADS={threads} hydrotools sph run {input.config} {params.sets} "
         "-o {params.out} --force > {log} 2>&1"
@@ -96,7 +96,7 @@ rule sod_sweep_run:
         f"{RESULTS}/logs/sod_sweep_run_res{{resolution}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/sod_sweep_run_res{{resolution}}.tsv"
-    threads: 2
+    threads: THREADS
     shell:
         "NUMBA_NUM_THREADS={threads} hydrotools sph run {input.config} "
         "--set resolution={wildcards.resolution} --set n_snapshots=1 "
@@ -148,7 +148,7 @@ rule box_run:
         f"{RESULTS}/logs/box_run_{{box}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/box_run_{{box}}.tsv"
-    threads: 2
+    threads: THREADS
     shell:
         "NUMBA_NUM_THREADS={threads} hydrotools sph run {input.config} {params.sets} "
         "-o {params.out} --force > {log} 2>&1"
@@ -178,7 +178,7 @@ rule compare_sod:
         f"{RESULTS}/logs/compare_sod.log",
     benchmark:
         f"{RESULTS}/benchmarks/compare_sod.tsv"
-    threads: 2
+    threads: THREADS
     shell:
         "NUMBA_NUM_THREADS={threads} hydrotools compare sod --methods sph,grid "
         "--grid-cells {params.grid} --sph-resolution {params.sph} --json "

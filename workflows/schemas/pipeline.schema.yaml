@@ -24,6 +24,13 @@ properties:
   results:
     type: string
     description: folder that receives every output
+  threads:
+    type: integer
+    minimum: 1
+    default: 2
+    description: >-
+      numba threads of each job that runs kernels (the rules' `threads`, passed on as
+      NUMBA_NUM_THREADS; snakemake lowers it to --cores, a profile's set-threads overrides it)
   cooling:
     type: object
     additionalProperties: false

@@ -10,8 +10,10 @@ without looking at the headers again.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
+from collections.abc import Iterator
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, ClassVar
@@ -250,15 +252,29 @@ class _HDF5Field:
         self.ndim = len(shape)
 
     def __getitem__(self, index: Any) -> np.ndarray:
-        with h5py.File(self.path, "r") as f:
+        with open_h5(Path(self.path)) as f:
             return f[self.name][index]
 
 
-def open_h5(path: Path) -> h5py.File:
+#: what h5py raises on a damaged file: "bad symbol table node signature" (RuntimeError),
+#: "bad object header version number" (KeyError), "filter returned failure during read"
+#: (OSError), ...
+DAMAGED = (OSError, RuntimeError, KeyError)
+
+
+@contextlib.contextmanager
+def open_h5(path: Path) -> Iterator[h5py.File]:
+    """Open an HDF5 file for reading; what h5py raises in the block (:data:`DAMAGED`: a
+    damaged file, as reading it shows) becomes a DataFileError naming the file."""
     try:
-        return h5py.File(path, "r")
+        f = h5py.File(path, "r")
     except OSError as exc:
         raise DataFileError(f"{path} is not an HDF5 snapshot ({exc})") from None
+    with f:
+        try:
+            yield f
+        except DAMAGED as exc:
+            raise DataFileError(f"{path} cannot be read (a damaged file?): {exc}") from None
 
 
 class Reader:
