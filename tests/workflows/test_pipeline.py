@@ -281,3 +281,16 @@ def test_editing_a_config_file_replans_only_its_dependants(tiny_run):
         "report": 1,
         "all": 1,
     }
+
+
+def test_the_threads_key_sets_each_kernel_jobs_threads(tmp_path):
+    """`threads:` in the pipeline config becomes the rules' threads (NUMBA_NUM_THREADS); the
+    schema refuses a count below one."""
+    r = dry_run(tmp_path, "threads=3", "--cores", "4", "--printshellcmds")
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert "NUMBA_NUM_THREADS=3 hydrotools sph run" in out
+    assert "NUMBA_NUM_THREADS=3 hydrotools cooling table" in out
+    assert "NUMBA_NUM_THREADS=2" not in out
+    r = dry_run(tmp_path, "threads=0")
+    assert r.returncode != 0 and "threads" in r.stdout + r.stderr
