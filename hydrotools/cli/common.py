@@ -166,10 +166,11 @@ class _Lines:
     """Progress lines for logs: what is done, the time elapsed and an ETA from the rate so
     far (the fraction done since the first call)."""
 
-    def __init__(self, label: str) -> None:
+    def __init__(self, label: str, start: float | None = None) -> None:
         self.label = label
         self.t0 = time.perf_counter()
-        self.f0: float | None = None
+        #: the fraction done at the start (None: that of the first line)
+        self.f0 = start
 
     def line(self, what: str, fraction: float) -> None:
         """Print ``label: what`` with the elapsed time and, once measurable, the ETA."""
@@ -201,13 +202,14 @@ def run_progress(
 
         def report(step: int, t: float, dt: float) -> None:
             interrupt.check()
-            if lines.f0 is None:
+            first = lines.f0 is None
+            if first:  # the start, or the output a run resumes from
                 lines.line(f"step {step} at t = {t:.4g} of {t_end:g}", t / t_end)
             reached = 0
             while todo and t >= todo[0] * (1 - 1e-12):
                 todo.pop(0)
                 reached += 1
-            if reached:
+            if reached and not first:
                 k = n - len(todo)
                 lines.line(f"output {k}/{n} at t = {t:.4g} of {t_end:g}, step {step}", t / t_end)
 
@@ -240,7 +242,7 @@ def count_progress(label: str, total: int, unit: str) -> Iterator[Callable[[int]
     """Progress over ``total`` ``unit`` (rows, points); yields ``update(n)``, called with the
     number just finished. A bar on a terminal, else a line per tenth done (stderr)."""
     if not _interactive():
-        lines = _Lines(label)
+        lines = _Lines(label, start=0.0)
         state = {"done": 0, "next": 1}
 
         def report(n: int) -> None:
@@ -249,7 +251,6 @@ def count_progress(label: str, total: int, unit: str) -> Iterator[Callable[[int]
             tenth = 10 * state["done"] // max(total, 1)
             if tenth >= state["next"]:
                 state["next"] = tenth + 1
-                lines.f0 = 0.0
                 lines.line(f"{state['done']}/{total} {unit}", state["done"] / total)
 
         yield report
