@@ -29,8 +29,9 @@ from collections.abc import Iterator
 from hydrotools.errors import InputError
 
 #: numba's threading layers in the order tried when the environment names none: OpenMP with
-#: the passive wait policy first, workqueue where OpenMP is missing; TBB (not spinning
-#: either, but often absent) last
+#: the passive wait policy first (as fast as workqueue in benchmarks/bench_threads.py, and,
+#: unlike workqueue, safe when two threads launch kernels at once), workqueue where OpenMP is
+#: missing; TBB (often absent) last
 LAYER_PRIORITY = ("omp", "workqueue", "tbb")
 
 #: the thread count :func:`use_threads` chose (None: numba's own)
