@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
-import numpy as np
 
 from hydrotools.cli.common import (
     HydrotoolsGroup,
@@ -25,6 +24,8 @@ from hydrotools.cli.common import (
 )
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from hydrotools.io.readers import Snapshot
 
 #: Show a progress bar from this many particles on.
@@ -109,6 +110,8 @@ def _progress(n: int, label: str) -> Iterator[Callable[[int], None] | None]:
 
 
 def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
+    import numpy as np
+
     if text is None:
         return None
     try:
@@ -447,6 +450,8 @@ def cooling_cmd(
     snapshot, units_text, uvb, redshift, X, table_path, output, force, as_json, into_copy
 ):
     """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
+    import numpy as np
+
     from hydrotools.cooling.tables import CoolingTableLookup
     from hydrotools.io import add_to_copy, check_output, open_dataset, write_dataset
     from hydrotools.post.physics import cooling_per_particle
@@ -548,6 +553,8 @@ def sfr_cmd(
     The config is the `hydrotools sfr` one (configs/sh03.yaml; its uvb and redshift set the
     hot phase's cooling). A snapshot's own StarFormationRate is carried along and compared.
     """
+    import numpy as np
+
     from hydrotools.config import describe
     from hydrotools.io import add_to_copy, check_output, write_dataset
     from hydrotools.post.physics import sfr_per_particle
