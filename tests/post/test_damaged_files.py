@@ -89,3 +89,22 @@ def test_a_damaged_compressed_chunk(snapshot, tmp_path):
     r = CliRunner().invoke(main, ["post", "phase", str(bad), "-o", str(out)])
     assert r.exit_code == 2 and str(bad) in r.output and "Traceback" not in r.output
     assert not out.exists()
+
+
+def test_a_damaged_netcdf_dataset(tmp_path):
+    """`open_dataset` (cooling tables, sfr datasets): h5py's KeyError for a zeroed object
+    header becomes a DataFileError naming the file; `cooling plot` exits 2."""
+    import xarray as xr
+
+    from hydrotools.io import open_dataset, write_dataset
+
+    ds = xr.Dataset({"a": ("x", np.arange(100.0), {"units": "1", "long_name": "a"})})
+    ds["x"] = ("x", np.arange(100.0), {"units": "1", "long_name": "x"})
+    good = write_dataset(ds, tmp_path / "good.nc", parameters={})
+    with h5py.File(good) as f:
+        offset = h5py.h5o.get_info(f["a"].id).addr
+    bad = zeroed(good, tmp_path / "bad.nc", offset)
+    with pytest.raises(DataFileError, match=f"{bad}.*object header"):
+        open_dataset(bad)
+    r = CliRunner().invoke(main, ["cooling", "plot", str(bad), "-o", str(tmp_path / "p.png")])
+    assert r.exit_code == 2 and str(bad) in r.output and "Traceback" not in r.output
