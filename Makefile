@@ -38,6 +38,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_sh03.py
 	$(BIN)/python benchmarks/bench_sph.py
 	$(BIN)/python benchmarks/bench_grid.py
+	$(BIN)/python benchmarks/bench_threads.py
 	$(BIN)/python benchmarks/bench_post.py
 
 ## validation: rewrite docs/VALIDATION.md from fresh runs (a few minutes; VALIDATION_FLAGS=--full
