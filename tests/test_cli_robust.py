@@ -159,11 +159,11 @@ def test_figures_that_cannot_be_written_fail_before_any_output(tmp_path):
         run("post", "map", snap, "-o", out, "--png", "/proc/map.png"), "cannot write into /proc"
     )
     one_line_exit_2(
-        run("cooling", "evolve", "-o", tmp_path / "e.nc", "--plot", "/proc/e.png"),
+        run("cooling", "evolve", "-o", tmp_path / "e.nc", "--png", "/proc/e.png"),
         "cannot write into /proc",
     )
     one_line_exit_2(
-        run("sph", "compare", snap, "--problem", "sod", "-o", "/proc/c.png"),
+        run("sph", "compare", snap, "--problem", "sod", "--png", "/proc/c.png"),
         "cannot write into /proc",
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["snap.hdf5"]

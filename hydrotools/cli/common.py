@@ -21,6 +21,7 @@ import click
 
 from hydrotools import interrupt
 from hydrotools.errors import ConvergenceError, InputError
+from hydrotools.shipped import find_config
 
 T = TypeVar("T")
 
@@ -85,22 +86,28 @@ class HydrotoolsGroup(click.Group):
             ctx.exit(INTERRUPTED)
 
 
-def config_options(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Add ``--config FILE`` and repeatable ``--set key.path=value``."""
+def config_options(
+    func: Callable[..., Any] | None = None, *, example: str = "table.grid.T_step_dex=0.005"
+) -> Any:
+    """Add ``--config FILE`` and repeatable ``--set key.path=value``; ``example`` is a key of
+    the command's own config, shown in the help (``@config_options(example="sh03.beta=0.2")``)."""
+    if func is None:
+        return functools.partial(config_options, example=example)
 
     @click.option(
         "--config",
         "config_path",
         type=click.Path(dir_okay=False, path_type=Path),
         default=None,
-        help="YAML config file (defaults apply to keys it leaves out).",
+        help="YAML config file, or a shipped one by name (hydrotools configs list); defaults "
+        "apply to keys it leaves out.",
     )
     @click.option(
         "--set",
         "overrides",
         multiple=True,
         metavar="KEY.PATH=VALUE",
-        help="Override one config entry, e.g. --set table.grid.T_step_dex=0.005 (repeatable).",
+        help=f"Override one config entry, e.g. --set {example} (repeatable).",
     )
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -126,6 +133,41 @@ def output_options(func: Callable[..., Any]) -> Callable[..., Any]:
         return func(*args, **kwargs)
 
     return wrapper
+
+
+def png_option(what: str, deprecated: tuple[str, ...] = ()) -> Callable[..., Any]:
+    """Add ``--png PATH``, an optional figure of ``what`` beside what the command prints or
+    writes with ``-o``: the one figure option of every command (``-o`` is always the file or
+    folder a command exists to write). ``deprecated`` names (``--plot``, a figure's old ``-o``)
+    still work as hidden aliases for one release, with a warning on stderr."""
+
+    def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            old = kwargs.pop("png_deprecated", None)
+            if kwargs.get("png") is None:
+                kwargs["png"] = old
+            return func(*args, **kwargs)
+
+        wrapper = click.option(
+            "--png",
+            type=click.Path(dir_okay=False, path_type=Path),
+            default=None,
+            help=f"Also draw {what} into this PNG file.",
+        )(wrapper)
+        if deprecated:
+            wrapper = click.option(
+                *deprecated,
+                "png_deprecated",
+                type=click.Path(dir_okay=False, path_type=Path),
+                default=None,
+                hidden=True,
+                deprecated="use --png",
+                help="Deprecated name of --png.",
+            )(wrapper)
+        return wrapper
+
+    return decorate
 
 
 def prepare_run_folder(
@@ -265,11 +307,12 @@ def count_progress(label: str, total: int, unit: str) -> Iterator[Callable[[int]
 
 
 def load(cls: type[T], config_path: Path | None, overrides: tuple[str, ...]) -> T:
-    """Load a config; errors (``InputError``) exit with 2 through :class:`HydrotoolsGroup`."""
-    if config_path is not None and not config_path.is_file():
-        raise InputError(f"config file {config_path} does not exist")
+    """Load a config (a file, or a shipped defaults file by name: ``--config sh03``); errors
+    (``InputError``) exit with 2 through :class:`HydrotoolsGroup`."""
     from hydrotools.config import load_config  # astropy: only for commands that read configs
 
+    if config_path is not None:
+        config_path = find_config(config_path)
     return load_config(cls, config_path, overrides)
 
 

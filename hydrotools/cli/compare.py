@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import click
 
-from hydrotools.cli.common import HydrotoolsCommand
+from hydrotools.cli.common import HydrotoolsCommand, png_option
 from hydrotools.errors import InputError
 
 #: :data:`hydrotools.compare.METHODS` and ``PROBLEMS``, named here so that --help need not
@@ -36,16 +35,10 @@ PROBLEMS = ("sod", "kh")
     default=None,
     help="SPH particles per unit length (default: 400 for sod, 64 for kh).",
 )
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Write a comparison figure (PNG).",
-)
+@png_option("the methods against the reference", deprecated=("-o", "--output"))
 @click.option("--force", is_flag=True, help="Overwrite the figure if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
-def compare_cmd(problem, methods, grid_cells, sph_resolution, output, force, as_json):
+def compare_cmd(problem, methods, grid_cells, sph_resolution, png, force, as_json):
     """Run the methods on PROBLEM against the exact (sod) or linear (kh) solution.
 
     sod: L1 norms of rho, v and P at t = 0.2; kh: the growth rate of the seeded mode against
@@ -57,8 +50,8 @@ def compare_cmd(problem, methods, grid_cells, sph_resolution, output, force, as_
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
     if not chosen:
         raise InputError("--methods names no method")
-    if output is not None:
-        check_output(output, force)
+    if png is not None:
+        check_output(png, force)
     result = compare(problem, chosen, grid=grid_cells, sph=sph_resolution)
     figures = summary(result)
     if as_json:
@@ -80,8 +73,8 @@ def compare_cmd(problem, methods, grid_cells, sph_resolution, output, force, as_
             )
             if "floors" in r:
                 click.echo(f"    floors and fallbacks: {r['floors']}")
-    if output is not None:
+    if png is not None:
         from hydrotools.plotting import plot_method_comparison
 
-        plot_method_comparison(result, output)
-        click.echo(f"wrote {output}", err=as_json)
+        plot_method_comparison(result, png)
+        click.echo(f"wrote {png}", err=as_json)

@@ -14,6 +14,7 @@ from hydrotools.cli.common import (
     count_progress,
     load,
     output_options,
+    png_option,
 )
 
 UVB_HELP = "UV background: none, katz96, treecool (GADGET-4's table, shipped) or a TREECOOL path."
@@ -69,7 +70,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
 
 
 @cooling.command("rate")
-@config_options
+@config_options(example="gas.hydrogen_fraction=0.75")
 @click.option("--T", "T", required=True, help='Temperature [K], e.g. 1e5 or "1e5 K".')
 @click.option(
     "--nH", "nH", required=True, help='Hydrogen density [cm^-3], e.g. 0.1 or "0.1 cm^-3".'
@@ -128,21 +129,15 @@ def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
 
 
 @cooling.command("evolve")
-@config_options
+@config_options(example="evolve.step_fraction=0.05")
 @click.option("--nH", "nH", default=None, help="Hydrogen density [cm^-3]; sets evolve.nH.")
 @click.option("--T0", "T0", default=None, help="Initial temperature [K]; sets evolve.T0.")
 @click.option("--t-end", "t_end", default=None, help='End time, e.g. "1e9 yr" or 1e9yr [yr].')
 @click.option("--redshift", default=None, help="Redshift; sets gas.redshift.")
 @click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
-@click.option(
-    "--plot",
-    "plot_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Also write T(t) as a PNG.",
-)
+@png_option("T(t)", deprecated=("--plot",))
 @output_options
-def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, output, force):
+def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, png, output, force):
     """Cool a parcel at fixed density (implicit backward Euler) and write T(t), u(t)."""
     from hydrotools.config import describe
     from hydrotools.constants import YEAR
@@ -162,8 +157,8 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
     ]
     cfg = load(CoolingConfig, config_path, (*overrides, *extra))
     check_output(output, force)
-    if plot_path is not None:
-        check_output(plot_path, force)
+    if png is not None:
+        check_output(png, force)
     ev = cfg.evolve
     model = cfg.model()
     ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
@@ -172,11 +167,11 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
         f"wrote {output}: T from {ev.T0:.4g} K to {float(ds['T'][-1]):.4g} K "
         f"in {ev.t_end:.4g} yr ({ds.attrs['steps']} steps)"
     )
-    if plot_path is not None:
+    if png is not None:
         from hydrotools.plotting import plot_parcel
 
-        plot_parcel(ds, plot_path)
-        click.echo(f"wrote {plot_path}")
+        plot_parcel(ds, png)
+        click.echo(f"wrote {png}")
 
 
 @cooling.command("plot")
