@@ -86,7 +86,7 @@ def bench_threshold(sides: list[int], repeat: int) -> None:
 
     prm = SPHParams(dim=2, box=(1.0, 1.0), scheme=SchemeConfig(n_ngb=20.0))
     most = numba.config.NUMBA_NUM_THREADS
-    print(f"KDK step of a 2-D lattice: ms, best of {repeat} ({load_average()} at the start)")
+    print(f"KDK step, 2-D Gresho vortex: ms, best of {repeat} ({load_average()} at the start)")
     print(f"{'N':>8}{'1 thread':>10}{f'{most} threads':>12}{'ratio':>8}   load")
     for n in sides:
         N = n * n

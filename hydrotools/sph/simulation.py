@@ -33,8 +33,9 @@ from hydrotools.sph.timebins import advance
 from hydrotools.threads import serial_below
 from hydrotools.units import UnitSystem
 
-#: below this many gas particles a run steps on one thread (measured in
-#: ``benchmarks/bench_threads.py``: under it, a step is too short to share out)
+#: below this many gas particles a run steps on one thread: ``benchmarks/bench_threads.py``
+#: found two threads no faster up to 2,304 particles (2-D Gresho, load 7 on 2 cores) and
+#: 1.1x faster at 4,096
 PARALLEL_MIN_PARTICLES = 4096
 
 
