@@ -7,11 +7,12 @@ import textwrap
 
 import click
 
+from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.errors import InputError
 from hydrotools.shipped import SHIPPED, shipped_configs
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def configs() -> None:
     """The configs shipped with hydrotools (SPH and grid runs, the commands' defaults).
 

@@ -13,28 +13,23 @@ import json
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
-import numpy as np
 
 from hydrotools.cli.common import (
+    HydrotoolsGroup,
     command_line,
     config_options,
     load,
     output_options,
     png_option,
 )
-from hydrotools.config import describe
-from hydrotools.io import (
-    add_to_copy,
-    check_not_input,
-    check_output,
-    open_dataset,
-    open_snapshot,
-    write_dataset,
-)
-from hydrotools.io.readers import PARTICLE_TYPES, UNIT_KEYS, Snapshot
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from hydrotools.io.readers import Snapshot
 
 #: Show a progress bar from this many particles on.
 LARGE = 200_000
@@ -57,6 +52,9 @@ def SNAP(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def _open(snapshot: Path, units_text: str | None) -> Snapshot:
     """Open SNAPSHOT, with the --units unit system if given."""
+    from hydrotools.io import open_snapshot
+    from hydrotools.io.readers import UNIT_KEYS
+
     units = None
     if units_text is not None:
         try:
@@ -125,6 +123,8 @@ def _length(text: str | None, snap: Snapshot, name: str) -> float | None:
 def _vector(text: str | None, snap: Snapshot, name: str) -> np.ndarray | None:
     """X,Y,Z [physical cm]: bare numbers in the snapshot's length unit, or with one unit
     after them ("1,2,3 kpc")."""
+    import numpy as np
+
     if text is None:
         return None
     numbers, _, unit = text.strip().partition(" ")
@@ -147,7 +147,7 @@ def _parameters(snapshot: Path, **kw: Any) -> dict[str, Any]:
     return {"snapshot": str(snapshot), **{k: v for k, v in kw.items() if v is not None}}
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def post() -> None:
     """Post-process snapshots of hydrotools, GADGET-2/4 and SWIFT (HDF5, one or many files).
 
@@ -160,6 +160,8 @@ def post() -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def info_cmd(snapshot, units_text, as_json):
     """What SNAPSHOT holds: code, particle counts, units, time/redshift, fields and units."""
+    from hydrotools.io.readers import PARTICLE_TYPES
+
     snap = _open(snapshot, units_text)
     m = snap.meta
     summary = {
@@ -265,6 +267,7 @@ def map_cmd(
     force,
 ):
     """Project (column density, mass-weighted means) or slice SNAPSHOT onto a square grid."""
+    from hydrotools.io import check_not_input, check_output, write_dataset
     from hydrotools.plotting import plot_post_map
     from hydrotools.post.maps import sph_map, with_smoothing_lengths
 
@@ -364,6 +367,7 @@ def profile_cmd(
     force,
 ):
     """Mass-weighted radial or cylindrical profile of SNAPSHOT's particles."""
+    from hydrotools.io import check_not_input, check_output, write_dataset
     from hydrotools.plotting import plot_post_profile
     from hydrotools.post.profiles import profile
 
@@ -473,6 +477,7 @@ def _cooling_model(snap: Snapshot, uvb: str | None, redshift: float | None, X: f
 @_outputs
 def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
     """Mass-weighted rho-T phase diagram of SNAPSHOT's gas (T from u, Katz96 equilibrium mu)."""
+    from hydrotools.io import check_not_input, check_output, write_dataset
     from hydrotools.plotting import plot_post_phase
     from hydrotools.post.physics import temperature
     from hydrotools.post.profiles import phase_diagram
@@ -542,8 +547,18 @@ def cooling_cmd(
     the UV background), set as for `post sfr`; the redshift is the snapshot's unless --redshift
     or --set gas.redshift=Z says otherwise.
     """
+    import numpy as np
+
+    from hydrotools.config import describe
     from hydrotools.cooling.config import CoolingConfig
     from hydrotools.cooling.tables import CoolingTableLookup
+    from hydrotools.io import (
+        add_to_copy,
+        check_not_input,
+        check_output,
+        open_dataset,
+        write_dataset,
+    )
     from hydrotools.post.physics import cooling_per_particle
 
     check_output(output, force)
@@ -677,6 +692,10 @@ def sfr_cmd(
     --redshift or --set gas.redshift=Z says otherwise. A snapshot's own StarFormationRate is
     carried along and compared.
     """
+    import numpy as np
+
+    from hydrotools.config import describe
+    from hydrotools.io import add_to_copy, check_not_input, check_output, write_dataset
     from hydrotools.post.physics import sfr_per_particle
     from hydrotools.sfr.config import SFRConfig
 
