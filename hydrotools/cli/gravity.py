@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
-import numpy as np
 
-from hydrotools.cli.common import command_line
+from hydrotools.cli.common import HydrotoolsGroup, command_line
 from hydrotools.errors import InputError
-from hydrotools.gravity import samples
-from hydrotools.gravity.accuracy import force_errors
-from hydrotools.io import check_not_input, check_output, open_snapshot, write_dataset
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: default softening: this fraction of the mean interparticle spacing
 SOFTENING_PER_SPACING = 0.02
@@ -23,6 +23,10 @@ def _snapshot_particles(
 ) -> tuple[np.ndarray, np.ndarray, float | None]:
     """Positions and masses of one type in the snapshot's own length and mass units, and its
     box side when the run is periodic."""
+    import numpy as np
+
+    from hydrotools.io import open_snapshot
+
     snap = open_snapshot(path)
     m = snap.meta
     if m.counts.get(ptype, 0) == 0:
@@ -41,7 +45,7 @@ def _snapshot_particles(
     return pos, mass, float(box[0])
 
 
-@click.group()
+@click.group(cls=HydrotoolsGroup)
 def gravity() -> None:
     """Self-gravity: the accuracy of the tree and TreePM solvers."""
 
@@ -153,6 +157,12 @@ def check_cmd(
     targets. With the defaults both solvers aim at 2e-3 / 1e-2 at the 50th / 99th on 32^3
     particles (TreePM measured 9.5e-4 / 5.1e-3 uniform, 1.8e-4 / 7.0e-4 clustered).
     """
+    import numpy as np
+
+    from hydrotools.gravity import samples
+    from hydrotools.gravity.accuracy import force_errors
+    from hydrotools.io import check_not_input, check_output, write_dataset
+
     for path in (output, png):
         if path is not None:
             check_output(path, force)
