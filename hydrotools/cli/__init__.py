@@ -19,6 +19,7 @@ from hydrotools._version import __version__
 from hydrotools.cli.common import HydrotoolsGroup
 from hydrotools.cli.compare import compare_cmd
 from hydrotools.cli.cooling import cooling
+from hydrotools.cli.export import export
 from hydrotools.cli.grid import grid
 from hydrotools.cli.post import post
 from hydrotools.cli.sfr import sfr
@@ -40,6 +41,7 @@ def main() -> None:
 
 main.add_command(compare_cmd)
 main.add_command(cooling)
+main.add_command(export)
 main.add_command(grid)
 main.add_command(post)
 main.add_command(sfr)

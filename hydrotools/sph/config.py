@@ -143,6 +143,11 @@ class SPHRunConfig:
     gamma: float = param(5.0 / 3.0, doc="adiabatic index", check=positive)
     t_end: float = param(0.2, doc="end time (internal units)", check=positive)
     n_snapshots: int = param(4, doc="snapshots, evenly spaced up to t_end", check=positive)
+    snapshot_format: str = param(
+        "gadget4",
+        doc="gadget4 (our GADGET-4 dialect) | swift (SWIFT's layout, opens in swiftsimio)",
+        check=one_of("gadget4", "swift"),
+    )
     max_steps: int = param(1_000_000, doc="step bound", check=positive)
     dt_min: float = param(
         1e-10, doc="time-step floor: a step below it stops the run", check=positive

@@ -23,6 +23,7 @@ from hydrotools.config import describe
 from hydrotools.constants import M_PROTON, M_SUN, YEAR
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io import read_snapshot, write_snapshot
+from hydrotools.io.writers.swift import swift_kernel, write_swift_snapshot
 from hydrotools.runloop import DiagnosticsLayout, OutputFormat, run_loop
 from hydrotools.sph import ics, schemes
 from hydrotools.sph.config import SchemeConfig, SPHRunConfig
@@ -147,7 +148,8 @@ def particles_from_snapshot(snap: dict, prm: SPHParams) -> Particles:
             np.array(g["Velocities"], dtype=float),
             np.array(g["Masses"], dtype=float),
             np.array(g[scheme.THERMAL], dtype=float),
-            np.array(g["SmoothingLength"], dtype=float),
+            # SWIFT's layout stores h = H / gamma_K
+            np.array(g["SmoothingLength"], dtype=float) * snap.get("kernel_gamma", 1.0),
             np.array(g["ParticleIDs"], dtype=np.int64),
             time=snap["time"],
         )
@@ -421,6 +423,10 @@ class SPHSimulation:
             "dim": prm.dim,
             "units": self.units.gadget_attributes(),
             "parameters": self.parameters,
+            "format": self.cfg.snapshot_format,
+            "gamma": prm.gamma,
+            "kernel": prm.scheme.kernel,
+            "formulation": prm.scheme.formulation,
             "gas": {k: np.array(v) for k, v in _gas(p, prm, self.units).items()},
             "stars": (
                 {k: np.array(v) for k, v in self.stars.snapshot().items()}
@@ -431,7 +437,10 @@ class SPHSimulation:
 
 
 def _write_snapshot(snap: dict, path: Path) -> Path:
-    """Write a snapshot of :meth:`SPHSimulation.output` (atomically)."""
+    """Write a snapshot of :meth:`SPHSimulation.output` (atomically) in the run's
+    ``snapshot_format``."""
+    if snap.get("format") == "swift":
+        return _write_swift(snap, path)
     return write_snapshot(
         path,
         time=snap["time"],
@@ -442,6 +451,59 @@ def _write_snapshot(snap: dict, path: Path) -> Path:
         gas=snap["gas"],
         parameters=snap["parameters"],
         stars=snap["stars"] or None,
+    )
+
+
+def _swift_units(gamma: float, formulation: str) -> dict[str, tuple[tuple[float, ...], str]]:
+    """Unit exponents (U_M, U_L, U_t, U_T, U_I) of the fields of :func:`_gas` that SWIFT's
+    layout has no name for."""
+    entropy = (1.0 - gamma, 3.0 * gamma - 1.0, -2.0, 0.0, 0.0)
+    thermal = entropy if formulation == "entropy" else (0.0, 2.0, -2.0, 0.0, 0.0)
+    rate = (*thermal[:2], thermal[2] - 1.0, 0.0, 0.0)
+    return {
+        "Entropies": (entropy, "Entropies per unit mass A = P / rho^gamma"),
+        "thermal_variable": (thermal, f"the scheme's thermal variable ({formulation})"),
+        "ThermalRate": (rate, "rate of change of the thermal variable"),
+        "Acceleration": ((0, 1, -2, 0, 0), "hydrodynamic accelerations of the last step"),
+        "SignalVelocity": ((0, 1, -1, 0, 0), "maximal signal velocities"),
+        "VelocityDivergence": ((0, 0, -1, 0, 0), "velocity divergences"),
+        "NumberOfNeighbours": ((0, 0, 0, 0, 0), "neighbours within the kernel support"),
+        "GradHFactor": ((0, 0, 0, 0, 0), "grad-h correction factors f"),
+        "BalsaraFactor": ((0, 0, 0, 0, 0), "Balsara switch factors"),
+        "ColdGasFraction": ((0, 0, 0, 0, 0), "SH03 cold cloud mass fraction"),
+        "WindDecoupledUntil": ((0, 0, 1, 0, 0), "time until which a wind particle is decoupled"),
+    }
+
+
+def _write_swift(snap: dict, path: Path) -> Path:
+    """A snapshot of :meth:`SPHSimulation.output` in SWIFT's layout
+    (:mod:`hydrotools.io.writers.swift`): SFR back in internal units, Entropy renamed."""
+    units = snap["units"]
+    gas = dict(snap["gas"])
+    gas["Entropies"] = gas.pop("Entropy")
+    if "StarFormationRate" in gas:  # Msun/yr -> internal mass / internal time
+        unit_time = units["UnitLength_in_cm"] / units["UnitVelocity_in_cm_per_s"]
+        gas["StarFormationRate"] = (
+            gas["StarFormationRate"] * (M_SUN / YEAR) / (units["UnitMass_in_g"] / unit_time)
+        )
+    parts = {0: gas}
+    if snap["stars"]:
+        parts[4] = snap["stars"]
+    return write_swift_snapshot(
+        path,
+        time=snap["time"],
+        box=snap["box"],
+        periodic=snap["periodic"],
+        dim=snap["dim"],
+        units=units,
+        parts=parts,
+        parameters=snap["parameters"],
+        kernel=swift_kernel(snap["kernel"], snap["dim"]),
+        hydro={
+            "Adiabatic index": float(snap["gamma"]),
+            "Scheme": "Gadget-2 version of SPH (Springel 2005), hydrotools",
+        },
+        field_units=_swift_units(snap["gamma"], snap["formulation"]),
     )
 
 

@@ -10,7 +10,9 @@ code                       module
 ``SWIFT``                  :mod:`~hydrotools.io.readers.swift` (``Units`` group, per-dataset
                            unit exponents, plural names, h stored and gamma_K h = H)
 ``hydrotools``             :mod:`~hydrotools.io.readers.hydrotools` (our writer: the GADGET-4
-                           dialect plus ``Code``, ``BoxSizeXYZ``, JSON parameters)
+                           dialect plus ``Code``, ``BoxSizeXYZ``, JSON parameters), or
+                           ``swift.HydrotoolsSwiftReader`` for our files in SWIFT's layout
+                           (``Header/Dialect`` = ``SWIFT``)
 ``GADGET-4``, ``GADGET``   :mod:`~hydrotools.io.readers.gadget` (``to_cgs`` and a/h scaling
                            attributes; GADGET-2 files: a table of dimensions, ``--units``)
 =========================  ===================================================================
@@ -55,10 +57,15 @@ from hydrotools.io.readers.base import (
 )
 from hydrotools.io.readers.gadget import GadgetReader
 from hydrotools.io.readers.hydrotools import HydrotoolsReader
-from hydrotools.io.readers.swift import SwiftReader
+from hydrotools.io.readers.swift import HydrotoolsSwiftReader, SwiftReader
 
 #: Readers in the order they are asked; the first that claims a file reads it.
-READERS: tuple[type[Reader], ...] = (SwiftReader, HydrotoolsReader, GadgetReader)
+READERS: tuple[type[Reader], ...] = (
+    HydrotoolsSwiftReader,
+    SwiftReader,
+    HydrotoolsReader,
+    GadgetReader,
+)
 
 __all__ = [
     "PARTICLE_TYPES",
@@ -149,8 +156,9 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
     dict
         ``time``, ``box`` (3,) in the file's length unit, ``periodic``, ``dim``, ``units``
         (the three cgs factors), ``parameters`` (hydrotools' run parameters; empty for other
-        codes' files), ``gas`` and ``stars`` (PartType0 and PartType4: GADGET-4 name ->
-        array in the file's units and dtype; empty when absent).
+        codes' files), ``kernel_gamma`` (stored smoothing length -> support radius H: 1 for
+        the GADGET dialect, gamma_K for SWIFT's layout), ``gas`` and ``stars`` (PartType0 and
+        PartType4: GADGET-4 name -> array in the file's units and dtype; empty when absent).
     """
     snap = open_snapshot(path)
     m = snap.meta
@@ -161,6 +169,7 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
         "dim": m.dim,
         "units": m.units,
         "parameters": m.parameters if m.code == "hydrotools" else {},
+        "kernel_gamma": m.kernel_gamma,
         "gas": snap.load(0),
         "stars": snap.load(4),
     }

@@ -26,6 +26,7 @@ from hydrotools.io.readers.base import (
     UnknownUnits,
     cgs_unit,
     check_units,
+    hydrotools_parameters,
     scalar,
     text,
 )
@@ -117,3 +118,29 @@ class SwiftReader(Reader):
             for k in ("a-scale exponent", "h-scale exponent")
         )
         return FieldUnits.cgs(cgs_unit(*exps), float(scalar(attrs[_FACTOR])), a_, h_)
+
+
+class HydrotoolsSwiftReader(SwiftReader):
+    """hydrotools' own files in SWIFT's layout (:mod:`hydrotools.io.writers.swift`:
+    ``snapshot_format: swift`` snapshots and exported SWIFT initial conditions): ``Header/Code``
+    ``"hydrotools <version>"`` with ``Header/Dialect`` = ``"SWIFT"``; the run's parameters as
+    JSON in ``Parameters/hydrotools_parameters``."""
+
+    code = "hydrotools"
+
+    @classmethod
+    def claims(cls, f: h5py.File) -> bool:
+        h = f["Header"].attrs
+        return text(h.get("Code", b"")).startswith("hydrotools") and (
+            text(h.get("Dialect", b"")) == "SWIFT"
+        )
+
+    def code_of(self, f: h5py.File) -> str:
+        return self.code
+
+    def parameters(self, f: h5py.File) -> dict[str, Any]:
+        return hydrotools_parameters(f) or {}
+
+    def periodic(self, f: h5py.File, parameters: dict[str, Any]) -> bool:
+        p = f["Parameters"].attrs if "Parameters" in f else {}
+        return bool(int(text(p.get("InitialConditions:periodic", b"1")) or 1))
