@@ -89,7 +89,9 @@ def cooling_table_cmd(table, fmt, output, force):
     try:
         with xr.open_dataset(table, engine="h5netcdf") as ds:
             X = float(ds.attrs["hydrogen_fraction"])
-            uvb = uvb_from_name(str(ds.attrs["uv_background_name"]))
+            name, label = str(ds.attrs["uv_background_name"]), str(ds.attrs["uv_background"])
+            # a TREECOOL file of the user's is named "treecool" and described by its path
+            uvb = uvb_from_name(label if name == "treecool" and Path(label).is_file() else name)
     except (KeyError, OSError, ValueError) as exc:
         raise DataFileError(f"{table} is not a hydrotools cooling table ({exc})") from None
     if fmt == "gadget4-treecool":
