@@ -12,7 +12,7 @@ code                       module
 ``hydrotools``             :mod:`~hydrotools.io.readers.hydrotools` (our writer: the GADGET-4
                            dialect plus ``Code``, ``BoxSizeXYZ``, JSON parameters), or
                            ``swift.HydrotoolsSwiftReader`` for our files in SWIFT's layout
-                           (``Header/Dialect`` = ``SWIFT``)
+                           (``Header/WrittenBy``)
 ``GADGET-4``, ``GADGET``   :mod:`~hydrotools.io.readers.gadget` (``to_cgs`` and a/h scaling
                            attributes; GADGET-2 files: a table of dimensions, ``--units``)
 =========================  ===================================================================

@@ -122,18 +122,15 @@ class SwiftReader(Reader):
 
 class HydrotoolsSwiftReader(SwiftReader):
     """hydrotools' own files in SWIFT's layout (:mod:`hydrotools.io.writers.swift`:
-    ``snapshot_format: swift`` snapshots and exported SWIFT initial conditions): ``Header/Code``
-    ``"hydrotools <version>"`` with ``Header/Dialect`` = ``"SWIFT"``; the run's parameters as
-    JSON in ``Parameters/hydrotools_parameters``."""
+    ``snapshot_format: swift`` snapshots and exported SWIFT initial conditions):
+    ``Header/WrittenBy`` = ``"hydrotools <version>"`` (``Code`` is ``"SWIFT"``, for yt); the
+    run's parameters as JSON in ``Parameters/hydrotools_parameters``."""
 
     code = "hydrotools"
 
     @classmethod
     def claims(cls, f: h5py.File) -> bool:
-        h = f["Header"].attrs
-        return text(h.get("Code", b"")).startswith("hydrotools") and (
-            text(h.get("Dialect", b"")) == "SWIFT"
-        )
+        return text(f["Header"].attrs.get("WrittenBy", b"")).startswith("hydrotools")
 
     def code_of(self, f: h5py.File) -> str:
         return self.code

@@ -6,13 +6,16 @@ Snapshots (:func:`write_swift_snapshot`, ``snapshot_format: swift`` of an SPH ru
 * ``Header``: ``BoxSize`` (3,), ``NumPart_ThisFile`` / ``NumPart_Total`` /
   ``NumPart_Total_HighWord`` / ``MassTable`` over SWIFT's 7 types, ``Time``, ``Redshift``,
   ``Scale-factor``, ``Dimension``, ``NumFilesPerSnapshot``, ``Flag_Entropy_ICs``,
-  ``OutputType`` = ``FullVolume``, ``Code`` = ``"hydrotools <version>"`` and ``Dialect`` =
-  ``"SWIFT"`` (how :mod:`hydrotools.io.readers.swift` tells ours from SWIFT's own);
+  ``OutputType`` = ``FullVolume``, ``Code`` = ``"SWIFT"`` (what yt's SWIFT frontend asks
+  for) and ``WrittenBy`` = ``"hydrotools <version>"`` (how :mod:`hydrotools.io.readers.swift`
+  tells ours from SWIFT's own);
 * ``Units`` and ``InternalCodeUnits``: ``Unit mass in cgs (U_M)``, ``... length ... (U_L)``,
   ``... time ... (U_t)``, ``... current ... (U_I)``, ``... temperature ... (U_T)``;
 * ``Cosmology`` (``Cosmological run`` = 0, ``Scale-factor`` 1, ``Redshift`` 0, ``h`` 1),
   ``HydroScheme`` (``Kernel function``, ``Kernel gamma``, ``Adiabatic index``, ...),
-  ``Parameters`` (the run's parameter set as JSON, ``hydrotools_parameters``), ``Policy``;
+  ``Parameters`` (``InitialConditions:periodic`` and the run's parameter set as JSON,
+  ``hydrotools_parameters``), ``Policy`` (``hydro``, ``cosmological integration``) and an
+  empty ``SubgridScheme`` (yt's SWIFT frontend reads both);
 * ``PartType0`` / ``PartType4`` with SWIFT's plural names (``Densities``,
   ``InternalEnergies``, ``SmoothingLengths``, ``Pressures``, ``Entropies``, ``Masses``,
   ``Coordinates``, ``Velocities``, ``ParticleIDs``, ``StarFormationRates``, ``BirthTimes``);
@@ -232,8 +235,8 @@ def write_swift_snapshot(
         h.attrs["Redshift"] = np.array([0.0])
         h.attrs["Scale-factor"] = np.array([1.0])
         h.attrs["OutputType"] = np.bytes_("FullVolume")
-        h.attrs["Code"] = np.bytes_(f"hydrotools {__version__}")
-        h.attrs["Dialect"] = np.bytes_("SWIFT")
+        h.attrs["Code"] = np.bytes_("SWIFT")  # what yt's SWIFT frontend looks for
+        h.attrs["WrittenBy"] = np.bytes_(f"hydrotools {__version__}")
         h.attrs["NumPartTypes"] = np.array([N_TYPES], dtype=np.int32)
         h.attrs["RunName"] = np.bytes_("hydrotools run")
         ic = f.create_group("InternalCodeUnits")
@@ -254,6 +257,8 @@ def write_swift_snapshot(
         p.attrs["hydrotools_parameters"] = json.dumps(parameters, sort_keys=True)
         pol = f.create_group("Policy")
         pol.attrs["hydro"] = np.array([1], dtype=np.int32)
+        pol.attrs["cosmological integration"] = np.array([0], dtype=np.int32)
+        f.create_group("SubgridScheme")  # read by yt's SWIFT frontend
         _particles(f, parts, units, gamma_k, extra, plural=True)
     return path
 
@@ -273,15 +278,15 @@ def write_swift_ics(
     ``Velocities``, ``Masses``, ``ParticleIDs``, and for gas ``InternalEnergy`` and
     ``SmoothingLength`` = H, written as h = H / gamma_K of ``kernel`` (SWIFT's name, gamma_K)),
     in the units ``units`` names (the ``Units`` group, from which SWIFT converts). Unit
-    attributes on the datasets, ``Header/Code`` and ``HydroScheme`` are extra (SWIFT ignores
+    attributes on the datasets, ``Header/WrittenBy`` and ``HydroScheme`` are extra (SWIFT ignores
     them) so that hydrotools' readers open the file.
     """
     path = Path(path)
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         h = _header(f, _counts(parts), box, dim, 0.0, units)
         # ignored by SWIFT; they let hydrotools' readers open the file
-        h.attrs["Code"] = np.bytes_(f"hydrotools {__version__}")
-        h.attrs["Dialect"] = np.bytes_("SWIFT")
+        h.attrs["Code"] = np.bytes_("SWIFT")
+        h.attrs["WrittenBy"] = np.bytes_(f"hydrotools {__version__}")
         hs = f.create_group("HydroScheme")
         hs.attrs["Kernel function"] = np.bytes_(kernel[0])
         hs.attrs["Kernel gamma"] = np.array([kernel[1]], dtype=np.float32)
