@@ -423,10 +423,7 @@ class SPHSimulation:
             "dim": prm.dim,
             "units": self.units.gadget_attributes(),
             "parameters": self.parameters,
-            "format": self.cfg.snapshot_format,
-            "gamma": prm.gamma,
-            "kernel": prm.scheme.kernel,
-            "formulation": prm.scheme.formulation,
+            "kernel_gamma": 1.0,  # SmoothingLength is H
             "gas": {k: np.array(v) for k, v in _gas(p, prm, self.units).items()},
             "stars": (
                 {k: np.array(v) for k, v in self.stars.snapshot().items()}
@@ -438,8 +435,8 @@ class SPHSimulation:
 
 def _write_snapshot(snap: dict, path: Path) -> Path:
     """Write a snapshot of :meth:`SPHSimulation.output` (atomically) in the run's
-    ``snapshot_format``."""
-    if snap.get("format") == "swift":
+    ``snapshot_format`` (of its parameters)."""
+    if snap["parameters"].get("snapshot_format") == "swift":
         return _write_swift(snap, path)
     return write_snapshot(
         path,
@@ -478,7 +475,8 @@ def _swift_units(gamma: float, formulation: str) -> dict[str, tuple[tuple[float,
 def _write_swift(snap: dict, path: Path) -> Path:
     """A snapshot of :meth:`SPHSimulation.output` in SWIFT's layout
     (:mod:`hydrotools.io.writers.swift`): SFR back in internal units, Entropy renamed."""
-    units = snap["units"]
+    units, prm = snap["units"], snap["parameters"]
+    gamma, kernel, formulation = prm["gamma"], prm["scheme"]["kernel"], prm["scheme"]["formulation"]
     gas = dict(snap["gas"])
     gas["Entropies"] = gas.pop("Entropy")
     if "StarFormationRate" in gas:  # Msun/yr -> internal mass / internal time
@@ -498,12 +496,12 @@ def _write_swift(snap: dict, path: Path) -> Path:
         units=units,
         parts=parts,
         parameters=snap["parameters"],
-        kernel=swift_kernel(snap["kernel"], snap["dim"]),
+        kernel=swift_kernel(kernel, snap["dim"]),
         hydro={
-            "Adiabatic index": float(snap["gamma"]),
+            "Adiabatic index": float(gamma),
             "Scheme": "Gadget-2 version of SPH (Springel 2005), hydrotools",
         },
-        field_units=_swift_units(snap["gamma"], snap["formulation"]),
+        field_units=_swift_units(gamma, formulation),
     )
 
 

@@ -9,7 +9,6 @@ numba cache (20 s under load).
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from click.testing import CliRunner
 
 from hydrotools.cli import main
@@ -22,15 +21,24 @@ from tests.export.eagle_reader import EagleTables
 
 def _table_file(tmp_path, uvb: str):
     """A small `hydrotools cooling table` file: the export reads only its model (X, UVB)."""
-    ds = build_table(0.76, uvb_from_name(uvb), [0.0], np.array([1e-2, 1.0]),
-                     np.array([1e4, 1e6]))
+    ds = build_table(0.76, uvb_from_name(uvb), [0.0], np.array([1e-2, 1.0]), np.array([1e4, 1e6]))
     return write_dataset(ds, tmp_path / f"table_{uvb}.nc", parameters={})
 
 
 def _export(tmp_path, uvb: str):
     out = tmp_path / f"eagle_{uvb}"
-    r = CliRunner().invoke(main, ["export", "cooling-table", str(_table_file(tmp_path, uvb)),
-                                  "--format", "swift-eagle", "-o", str(out)])
+    r = CliRunner().invoke(
+        main,
+        [
+            "export",
+            "cooling-table",
+            str(_table_file(tmp_path, uvb)),
+            "--format",
+            "swift-eagle",
+            "-o",
+            str(out),
+        ],
+    )
     assert r.exit_code == 0, r.output
     return EagleTables(out)
 
@@ -41,9 +49,10 @@ def _errors(tables, model, z, nH_range, logT_range, n=300, seed=1):
     T = 10.0 ** rng.uniform(*logT_range, n)
     u = model.internal_energy(nH, T)
     ours = model.net_cooling(nH, T) / nH**2
-    scale = (model.channels(nH, T)["cooling"] + model.channels(nH, T)["heating"]) / nH**2
-    theirs = np.array([tables.net_cooling(z, a, b, 0.24)[0] for a, b in zip(nH, u)])
-    T_theirs = np.array([tables.net_cooling(z, a, b, 0.24)[1] for a, b in zip(nH, u)])
+    ch = model.channels(nH, T)
+    scale = (ch["cooling"] + ch["heating"]) / nH**2
+    looked_up = [tables.net_cooling(z, a, b, 0.24) for a, b in zip(nH, u, strict=True)]
+    theirs, T_theirs = np.array(looked_up).T
     # relative to |cooling| + |heating|: Lambda_net itself crosses zero where gas is in
     # photo-heating equilibrium
     return np.abs(theirs - ours) / scale, np.abs(T_theirs / T - 1)
@@ -85,8 +94,18 @@ def test_treecool_export(tmp_path):
     runner = CliRunner()
     for uvb in ("treecool", "katz96"):
         out = tmp_path / uvb
-        r = runner.invoke(main, ["export", "cooling-table", str(_table_file(tmp_path, uvb)),
-                                 "--format", "gadget4-treecool", "-o", str(out)])
+        r = runner.invoke(
+            main,
+            [
+                "export",
+                "cooling-table",
+                str(_table_file(tmp_path, uvb)),
+                "--format",
+                "gadget4-treecool",
+                "-o",
+                str(out),
+            ],
+        )
         assert r.exit_code == 0, r.output
         rows = read_treecool(out / "TREECOOL")
         background = uvb_from_name(uvb)
@@ -102,6 +121,16 @@ def test_treecool_export(tmp_path):
                 interp = 10 ** (0.5 * (np.log10(rows[k, 1:]) + np.log10(rows[k + 1, 1:])))
                 exact = background.rates(10 ** mid[k] - 1).as_array()
                 np.testing.assert_allclose(interp, exact, rtol=0.01)
-    r = runner.invoke(main, ["export", "cooling-table", str(_table_file(tmp_path, "none")),
-                             "--format", "gadget4-treecool", "-o", str(tmp_path / "n")])
+    r = runner.invoke(
+        main,
+        [
+            "export",
+            "cooling-table",
+            str(_table_file(tmp_path, "none")),
+            "--format",
+            "gadget4-treecool",
+            "-o",
+            str(tmp_path / "n"),
+        ],
+    )
     assert r.exit_code == 2 and "TREECOOL" in r.output

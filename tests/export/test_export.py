@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import swiftsimio
 import yaml
 from click.testing import CliRunner
 
@@ -43,30 +44,65 @@ G4_BASE = {
     ),
     **dict.fromkeys(
         [
-            "OutputListOn", "MaxMemSize", "DesNumNgb", "ComovingIntegrationOn", "ICFormat",
-            "SnapFormat", "NumFilesPerSnapshot", "MaxFilesWithConcurrentIO",
+            "OutputListOn",
+            "MaxMemSize",
+            "DesNumNgb",
+            "ComovingIntegrationOn",
+            "ICFormat",
+            "SnapFormat",
+            "NumFilesPerSnapshot",
+            "MaxFilesWithConcurrentIO",
             "TypeOfOpeningCriterion",
         ],
         "int",
     ),
     **dict.fromkeys(
         [
-            "Omega0", "OmegaBaryon", "OmegaLambda", "Hubble", "HubbleParam", "BoxSize",
-            "TimeOfFirstSnapshot", "CpuTimeBetRestartFile", "TimeBetStatistics", "TimeBegin",
-            "TimeMax", "TimeBetSnapshot", "UnitVelocity_in_cm_per_s", "UnitLength_in_cm",
-            "UnitMass_in_g", "GravityConstantInternal", "ErrTolIntAccuracy", "ErrTolTheta",
-            "ErrTolThetaMax", "ErrTolForceAcc", "MaxSizeTimestep", "MinSizeTimestep",
-            "ArtBulkViscConst", "CourantFac", "TopNodeFactor",
-            "ActivePartFracForNewDomainDecomp", "MaxNumNgbDeviation", "TimeLimitCPU",
-            "InitGasTemp", "MinEgySpec",
+            "Omega0",
+            "OmegaBaryon",
+            "OmegaLambda",
+            "Hubble",
+            "HubbleParam",
+            "BoxSize",
+            "TimeOfFirstSnapshot",
+            "CpuTimeBetRestartFile",
+            "TimeBetStatistics",
+            "TimeBegin",
+            "TimeMax",
+            "TimeBetSnapshot",
+            "UnitVelocity_in_cm_per_s",
+            "UnitLength_in_cm",
+            "UnitMass_in_g",
+            "GravityConstantInternal",
+            "ErrTolIntAccuracy",
+            "ErrTolTheta",
+            "ErrTolThetaMax",
+            "ErrTolForceAcc",
+            "MaxSizeTimestep",
+            "MinSizeTimestep",
+            "ArtBulkViscConst",
+            "CourantFac",
+            "TopNodeFactor",
+            "ActivePartFracForNewDomainDecomp",
+            "MaxNumNgbDeviation",
+            "TimeLimitCPU",
+            "InitGasTemp",
+            "MinEgySpec",
         ],
         "double",
     ),
 }
 G4_COOLING = {"TreecoolFile": "string"}
 G4_STARFORMATION = dict.fromkeys(
-    ["CritOverDensity", "CritPhysDensity", "FactorSN", "FactorEVP", "TempSupernova",
-     "TempClouds", "MaxSfrTimescale"],
+    [
+        "CritOverDensity",
+        "CritPhysDensity",
+        "FactorSN",
+        "FactorEVP",
+        "TempSupernova",
+        "TempClouds",
+        "MaxSfrTimescale",
+    ],
     "double",
 )
 
@@ -74,7 +110,7 @@ G4_STARFORMATION = dict.fromkeys(
 def gadget4_expected_tags(config_sh: str) -> dict[str, str]:
     """The tags a GADGET-4 build with these Config.sh options registers."""
     opts = dict(
-        (line.split("=") + [""])[:2] for line in config_sh.split() if not line.startswith("#")
+        [*line.split("="), ""][:2] for line in config_sh.split() if not line.startswith("#")
     )
     tags = dict(G4_BASE)
     for k in range(int(opts.get("NSOFTCLASSES", 1))):
@@ -119,38 +155,102 @@ def parse_gadget4_params(text: str, tags: dict[str, str]) -> dict[str, object]:
 SWIFT_KEYS = {
     "MetaData": ({"run_name"}, set()),
     "InternalUnitSystem": (
-        {"UnitMass_in_cgs", "UnitLength_in_cgs", "UnitVelocity_in_cgs", "UnitCurrent_in_cgs",
-         "UnitTemp_in_cgs"},
-        {"UnitMass_in_cgs", "UnitLength_in_cgs", "UnitVelocity_in_cgs", "UnitCurrent_in_cgs",
-         "UnitTemp_in_cgs"},
+        {
+            "UnitMass_in_cgs",
+            "UnitLength_in_cgs",
+            "UnitVelocity_in_cgs",
+            "UnitCurrent_in_cgs",
+            "UnitTemp_in_cgs",
+        },
+        {
+            "UnitMass_in_cgs",
+            "UnitLength_in_cgs",
+            "UnitVelocity_in_cgs",
+            "UnitCurrent_in_cgs",
+            "UnitTemp_in_cgs",
+        },
     ),
     "TimeIntegration": (
         {"time_begin", "time_end", "dt_min", "dt_max", "max_dt_RMS_factor"},
         {"time_begin", "time_end", "dt_min", "dt_max"},
     ),
-    "Snapshots": ({"basename", "time_first", "delta_time", "compression", "subdir"},
-                  {"basename", "delta_time"}),
+    "Snapshots": (
+        {"basename", "time_first", "delta_time", "compression", "subdir"},
+        {"basename", "delta_time"},
+    ),
     "Statistics": ({"delta_time", "time_first"}, {"delta_time"}),
     "SPH": (
-        {"resolution_eta", "CFL_condition", "h_tolerance", "h_max", "viscosity_alpha",
-         "H_mass_fraction", "minimal_temperature", "initial_temperature"},
+        {
+            "resolution_eta",
+            "CFL_condition",
+            "h_tolerance",
+            "h_max",
+            "viscosity_alpha",
+            "H_mass_fraction",
+            "minimal_temperature",
+            "initial_temperature",
+        },
         {"resolution_eta", "CFL_condition"},
     ),
-    "InitialConditions": ({"file_name", "periodic", "smoothing_length_scaling"},
-                          {"file_name", "periodic"}),
+    "InitialConditions": (
+        {"file_name", "periodic", "smoothing_length_scaling"},
+        {"file_name", "periodic"},
+    ),
     "EAGLECooling": (
-        {"dir_name", "H_reion_z", "H_reion_eV_p_H", "He_reion_z_centre", "He_reion_z_sigma",
-         "He_reion_eV_p_H", "Ca_over_Si_in_solar", "S_over_Si_in_solar"},
-        {"dir_name", "H_reion_z", "H_reion_eV_p_H", "He_reion_z_centre", "He_reion_z_sigma",
-         "He_reion_eV_p_H"},
+        {
+            "dir_name",
+            "H_reion_z",
+            "H_reion_eV_p_H",
+            "He_reion_z_centre",
+            "He_reion_z_sigma",
+            "He_reion_eV_p_H",
+            "Ca_over_Si_in_solar",
+            "S_over_Si_in_solar",
+        },
+        {
+            "dir_name",
+            "H_reion_z",
+            "H_reion_eV_p_H",
+            "He_reion_z_centre",
+            "He_reion_z_sigma",
+            "He_reion_eV_p_H",
+        },
     ),
     "EAGLEChemistry": (
-        {"init_abundance_metal", *(f"init_abundance_{e}" for e in (
-            "Hydrogen", "Helium", "Carbon", "Nitrogen", "Oxygen", "Neon", "Magnesium",
-            "Silicon", "Iron"))},
-        {"init_abundance_metal", *(f"init_abundance_{e}" for e in (
-            "Hydrogen", "Helium", "Carbon", "Nitrogen", "Oxygen", "Neon", "Magnesium",
-            "Silicon", "Iron"))},
+        {
+            "init_abundance_metal",
+            *(
+                f"init_abundance_{e}"
+                for e in (
+                    "Hydrogen",
+                    "Helium",
+                    "Carbon",
+                    "Nitrogen",
+                    "Oxygen",
+                    "Neon",
+                    "Magnesium",
+                    "Silicon",
+                    "Iron",
+                )
+            ),
+        },
+        {
+            "init_abundance_metal",
+            *(
+                f"init_abundance_{e}"
+                for e in (
+                    "Hydrogen",
+                    "Helium",
+                    "Carbon",
+                    "Nitrogen",
+                    "Oxygen",
+                    "Neon",
+                    "Magnesium",
+                    "Silicon",
+                    "Iron",
+                )
+            ),
+        },
     ),
 }
 
@@ -163,8 +263,13 @@ def check_swift_params(params: dict) -> None:
         assert required <= set(keys), f"{section}: missing {required - set(keys)}"
         for key, value in keys.items():
             assert isinstance(value, (int, float, str)), f"{section}:{key} = {value!r}"
-    for section in ("InternalUnitSystem", "TimeIntegration", "Snapshots", "SPH",
-                    "InitialConditions"):
+    for section in (
+        "InternalUnitSystem",
+        "TimeIntegration",
+        "Snapshots",
+        "SPH",
+        "InitialConditions",
+    ):
         assert section in params
 
 
@@ -192,12 +297,18 @@ def test_exported_ics_read_back(name, code, states, tmp_path):
     gas = snap.particles(0).compute()
     U = st.cfg.units.system()
     ours = st.parts[0]
-    scale = {"Coordinates": U.length, "Masses": U.mass, "InternalEnergy": U.specific_energy,
-             "SmoothingLength": U.length, "Velocities": U.velocity}
+    scale = {
+        "Coordinates": U.length,
+        "Masses": U.mass,
+        "InternalEnergy": U.specific_energy,
+        "SmoothingLength": U.length,
+        "Velocities": U.velocity,
+    }
     for field, factor in scale.items():
         # float64 stored; the cgs conversion multiplies once (1 ulp) and h gamma_K adds one
-        np.testing.assert_allclose(gas[field].values, ours[field] * factor, rtol=4e-16 * 4,
-                                   atol=0, err_msg=field)
+        np.testing.assert_allclose(
+            gas[field].values, ours[field] * factor, rtol=4e-16 * 4, atol=0, err_msg=field
+        )
     np.testing.assert_array_equal(gas["ParticleIDs"].values, ours["ParticleIDs"])
     assert snap.meta.dim == st.dim
     np.testing.assert_allclose(snap.meta.box, st.box, rtol=1e-15)
@@ -209,8 +320,9 @@ def test_gadget4_param_file_parses_with_its_rules(states, tmp_path):
         out = tmp_path / name
         gadget4.export(st.cfg, out, allow_approximate=True, state=st)
         config_sh = (out / "Config.sh").read_text()
-        values = parse_gadget4_params((out / "param.txt").read_text(),
-                                      gadget4_expected_tags(config_sh))
+        values = parse_gadget4_params(
+            (out / "param.txt").read_text(), gadget4_expected_tags(config_sh)
+        )
         cfg = st.cfg
         assert values["TimeMax"] == pytest.approx(cfg.t_end, rel=1e-9)
         assert values["CourantFac"] == pytest.approx(cfg.scheme.courant / 2, rel=1e-9)
@@ -221,8 +333,10 @@ def test_gadget4_param_file_parses_with_its_rules(states, tmp_path):
             assert "COOLING" in config_sh.split() and (out / values["TreecoolFile"]).is_file()
     # the SF box: SH03 parameters in GADGET's names and units
     cfg = states["sf_box"].cfg
-    values = parse_gadget4_params((tmp_path / "sf_box" / "param.txt").read_text(),
-                                  gadget4_expected_tags((tmp_path / "sf_box" / "Config.sh").read_text()))
+    values = parse_gadget4_params(
+        (tmp_path / "sf_box" / "param.txt").read_text(),
+        gadget4_expected_tags((tmp_path / "sf_box" / "Config.sh").read_text()),
+    )
     p, U = cfg.physics.sh03, cfg.units.system()
     assert values["MaxSfrTimescale"] == pytest.approx(p.t0_star * 3.15576e7 / U.time, rel=1e-4)
     assert (values["FactorSN"], values["FactorEVP"]) == (p.beta, p.A0)
@@ -276,8 +390,18 @@ def test_inexpressible_option_exits_2_naming_it(tmp_path):
     assert "`physics.winds`" in readme and "No equivalent" in readme
     assert "`physics.stars_per_gas`" in readme  # an approximation, listed too
     # SWIFT: no SH03 at all
-    r = runner.invoke(main, ["export", "swift", str(CONFIGS / "sf_box.yaml"), "--set",
-                             "resolution=6", "-o", str(tmp_path / "c")])
+    r = runner.invoke(
+        main,
+        [
+            "export",
+            "swift",
+            str(CONFIGS / "sf_box.yaml"),
+            "--set",
+            "resolution=6",
+            "-o",
+            str(tmp_path / "c"),
+        ],
+    )
     assert r.exit_code == 2 and "physics.star_formation" in r.output
 
 
@@ -286,8 +410,15 @@ def test_existing_folder_refused_without_force(tmp_path):
     out = tmp_path / "e"
     out.mkdir()
     (out / "keep.txt").write_text("x")
-    args = ["export", "swift", str(CONFIGS / "sedov3d.yaml"), "--set", "resolution=6", "-o",
-            str(out)]
+    args = [
+        "export",
+        "swift",
+        str(CONFIGS / "sedov3d.yaml"),
+        "--set",
+        "resolution=6",
+        "-o",
+        str(out),
+    ]
     r = runner.invoke(main, args)
     assert r.exit_code == 2 and "--force" in r.output
     r = runner.invoke(main, [*args, "--force"])
@@ -300,14 +431,15 @@ def test_swift_snapshot_opens_in_swiftsimio_with_units(tmp_path):
     """The same snapshot of one run written in both formats: swiftsimio's densities, internal
     energies and smoothing lengths (h) in cgs equal ours (H = gamma_K h) from the GADGET-4
     dialect, and a restart reads H back."""
-    swiftsimio = pytest.importorskip("swiftsimio")
     from hydrotools.sph.simulation import SNAPSHOTS, particles_from_snapshot, run, scheme_params
 
-    cfg = load_config(SPHRunConfig, CONFIGS / "sedov3d.yaml",
-                      ["resolution=8", "t_end=0.002", "n_snapshots=1"])
+    cfg = load_config(
+        SPHRunConfig, CONFIGS / "sedov3d.yaml", ["resolution=8", "t_end=0.002", "n_snapshots=1"]
+    )
     snap = run(cfg).snapshots[-1]
-    SNAPSHOTS.write({**snap, "format": "gadget4"}, tmp_path / "g.hdf5")
-    SNAPSHOTS.write({**snap, "format": "swift"}, tmp_path / "s.hdf5")
+    for fmt, name in (("gadget4", "g.hdf5"), ("swift", "s.hdf5")):
+        parameters = {**snap["parameters"], "snapshot_format": fmt}
+        SNAPSHOTS.write({**snap, "parameters": parameters}, tmp_path / name)
     ref = open_snapshot(tmp_path / "g.hdf5").particles(0).compute()
     data = swiftsimio.load(str(tmp_path / "s.hdf5"))
     gamma_k = float(data.metadata.hydro_scheme["Kernel gamma"][0])
@@ -320,12 +452,14 @@ def test_swift_snapshot_opens_in_swiftsimio_with_units(tmp_path):
         # swiftsimio rounds each base unit of the file to 5 significant figures
         # (find_nearest_base_unit: 1.989e43 g -> 1.0003e10 Msun, 3.0e-6 off); rho ~ M L^-3
         # and u ~ L^2 t^-2 carry up to four such roundings
-        np.testing.assert_allclose(np.asarray(arr.to(unit).value) * factor, ref[field].values,
-                                   rtol=2.5e-5, err_msg=field)
+        np.testing.assert_allclose(
+            np.asarray(arr.to(unit).value) * factor, ref[field].values, rtol=2.5e-5, err_msg=field
+        )
     # our reader of the SWIFT layout agrees too, and a restart gets H back
     ours = open_snapshot(tmp_path / "s.hdf5").particles(0).compute()
-    np.testing.assert_allclose(ours["SmoothingLength"].values, ref["SmoothingLength"].values,
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        ours["SmoothingLength"].values, ref["SmoothingLength"].values, rtol=1e-15
+    )
     p = particles_from_snapshot(read_snapshot(tmp_path / "s.hdf5"), scheme_params(cfg))
     np.testing.assert_allclose(p.H, snap["gas"]["SmoothingLength"], rtol=1e-15)
     np.testing.assert_array_equal(p.thermal, snap["gas"]["thermal_variable"])
