@@ -478,6 +478,9 @@ def export(
 
 def _readme(config_name: str, sets: str, st: StartState, items: list[Item], opts: list[str]) -> str:
     approx = [i for i in items if i.status != EXACT]
+    treecool = (
+        "| `TREECOOL` | UV background table (`TreecoolFile`) |\n" if "COOLING" in opts else ""
+    )
     return f"""# GADGET-4 set-up of `{config_name}` (written by hydrotools export gadget4)
 
 {particle_counts(st)}: the state a hydrotools run starts from (after its first density pass).
@@ -488,8 +491,7 @@ Files:
 | `ics.hdf5` | initial conditions, GADGET-4 HDF5 (`ICFormat 3`; `InitCondFile ics` + `.hdf5`) |
 | `param.txt` | every parameter this build registers (GADGET-4 refuses unknown and missing tags) |
 | `Config.sh` | compile-time options: {", ".join(opts)} |
-| `TREECOOL` | UV background table (`TreecoolFile`), with COOLING |
-| `job.sh` | SLURM job script (set account, partition, nodes) |
+{treecool}| `job.sh` | SLURM job script (set account, partition, nodes) |
 
 ## Build and run
 
