@@ -255,8 +255,8 @@ def _subgrid(cfg: SPHRunConfig, items: list[Item], prm: dict, opts: list, unit_t
     if ph.cooling == "off" and ph.star_formation == "none":
         return
     gas = ph.gas
+    opts.append("COOLING")
     if ph.cooling != "off":
-        opts.append("COOLING")
         add(
             Item(
                 "physics.cooling",
@@ -264,6 +264,16 @@ def _subgrid(cfg: SPHRunConfig, items: list[Item], prm: dict, opts: list, unit_t
                 "COOLING",
                 EXACT,
                 "GADGET-4's cooling is the Katz96 equilibrium network",
+            )
+        )
+    else:
+        add(
+            Item(
+                "physics.cooling",
+                "off",
+                "COOLING",
+                APPROXIMATE,
+                "GADGET-4's SH03 needs COOLING: gas below the threshold cools too",
             )
         )
         if ph.cooling_time_step > 0:
