@@ -34,7 +34,7 @@ import numpy as np
 import yaml
 
 from hydrotools.cooling.uvb import uvb_from_name
-from hydrotools.export.cooling_tables import write_eagle_tables
+from hydrotools.export.cooling_tables import LOG_T_RANGE, write_eagle_tables
 from hydrotools.export.setup import (
     APPROXIMATE,
     EXACT,
@@ -263,6 +263,19 @@ def _subgrid(cfg: SPHRunConfig, items: list[Item], params: dict, opts: list[str]
             "He_reion_z_sigma": 0.5,
             "He_reion_eV_p_H": 0.0,
         }
+        # SWIFT's guess of the task count overflowed with cooling on the 16^3 cooling box
+        params["Scheduler"] = {"tasks_per_cell": 64}
+        # SWIFT refuses cooling without a temperature floor: the tables' lowest temperature
+        params["SPH"]["minimal_temperature"] = float(10.0 ** LOG_T_RANGE[0])
+        add(
+            Item(
+                "(temperature floor)",
+                "none",
+                f"SPH:minimal_temperature {10.0 ** LOG_T_RANGE[0]:g} K",
+                APPROXIMATE,
+                "SWIFT needs a floor with cooling: the tables' lowest temperature",
+            )
+        )
         chem = {
             "init_abundance_metal": 0.0,
             "init_abundance_Hydrogen": X,

@@ -196,6 +196,7 @@ SWIFT_KEYS = {
         {"file_name", "periodic", "smoothing_length_scaling"},
         {"file_name", "periodic"},
     ),
+    "Scheduler": ({"tasks_per_cell", "max_top_level_cells", "cell_split_size"}, set()),
     "EAGLECooling": (
         {
             "dir_name",
