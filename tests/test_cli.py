@@ -28,6 +28,8 @@ SET_CONFIGS = {
     ("post", "cooling"): CoolingConfig,
     ("sph", "run"): SPHRunConfig,
     ("grid", "run"): GridRunConfig,
+    ("export", "gadget4"): SPHRunConfig,
+    ("export", "swift"): SPHRunConfig,
 }
 
 ROOT = Path(__file__).parents[1]
