@@ -417,3 +417,51 @@ def plot_post_phase(ds: xr.Dataset, path: Path) -> Path:
     ax.set_title(f"{ds.attrs.get('code', '')} gas, t = {ds.attrs.get('time', 0):.4g}", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_parcel_species(ds: xr.Dataset, path: Path) -> Path:
+    """T(t) and x_e(t) of a non-equilibrium parcel (``cooling evolve --non-equilibrium``)
+    against the equilibrium parcel, with the equilibrium x_e at the parcel's own T."""
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    t = ds["time"].values
+    ax.loglog(t[1:], ds["T"].values[1:], "-", color="C0", lw=1.8, label="non-equilibrium chemistry")
+    if "T_equilibrium_parcel" in ds:
+        te = ds["time_equilibrium"].values
+        ax.loglog(
+            te[1:],
+            ds["T_equilibrium_parcel"].values[1:],
+            "--",
+            color="C1",
+            lw=1.4,
+            label="ionisation equilibrium",
+        )
+        ax2.loglog(
+            te[1:],
+            ds["x_e_equilibrium_parcel"].values[1:],
+            "--",
+            color="C1",
+            lw=1.4,
+            label="equilibrium parcel",
+        )
+    ax2.loglog(t[1:], ds["x_e"].values[1:], "-", color="C0", lw=1.8, label="non-equilibrium parcel")
+    ax2.loglog(
+        t[1:],
+        ds["x_e_equilibrium"].values[1:],
+        ":",
+        color="C2",
+        lw=1.4,
+        label="equilibrium x_e at the parcel's T",
+    )
+    ax.set_ylabel("T [K]")
+    ax2.set_ylabel(r"$x_e = n_e / n_\mathrm{H}$")
+    ax2.set_xlabel(f"time [{ds['time'].attrs['units']}]")
+    ax.set_title(
+        f"isochoric cooling, n_H = {float(ds['n_H']):.3g} cm$^{{-3}}$, "
+        f"z = {ds.attrs.get('redshift', 0):g}, UVB: {ds.attrs.get('uv_background', '?')}",
+        fontsize=9,
+    )
+    for a in (ax, ax2):
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

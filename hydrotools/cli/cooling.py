@@ -19,7 +19,7 @@ from hydrotools.config import describe, parse_quantity
 from hydrotools.constants import YEAR
 from hydrotools.cooling import uvb_from_name
 from hydrotools.cooling.config import CoolingConfig
-from hydrotools.cooling.parcel import evolve_parcel
+from hydrotools.cooling.parcel import evolve_parcel, non_equilibrium_parcel
 from hydrotools.cooling.tables import build_table, log_grid
 from hydrotools.io import check_output, open_dataset, write_dataset
 
@@ -138,8 +138,17 @@ def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
     default=None,
     help="Also write T(t) as a PNG.",
 )
+@click.option(
+    "--non-equilibrium",
+    "non_equilibrium",
+    is_flag=True,
+    help="Evolve the six species out of equilibrium (backward differentiation, sub-cycled) "
+    "and write them, with the equilibrium parcel beside them; --plot draws both.",
+)
 @output_options
-def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, output, force):
+def evolve_cmd(
+    config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, non_equilibrium, output, force
+):
     """Cool a parcel at fixed density (implicit backward Euler) and write T(t), u(t)."""
     extra = [
         f"evolve.{key}={value}"
@@ -157,16 +166,21 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, plot_path, 
         check_output(plot_path, force)
     ev = cfg.evolve
     model = cfg.model()
-    ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
+    if non_equilibrium:
+        ds = non_equilibrium_parcel(
+            model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output
+        )
+    else:
+        ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
     click.echo(
         f"wrote {output}: T from {ev.T0:.4g} K to {float(ds['T'][-1]):.4g} K "
         f"in {ev.t_end:.4g} yr ({ds.attrs['steps']} steps)"
     )
     if plot_path is not None:
-        from hydrotools.plotting import plot_parcel  # matplotlib only when plotting
+        from hydrotools.plotting import plot_parcel, plot_parcel_species  # matplotlib on use
 
-        plot_parcel(ds, plot_path)
+        (plot_parcel_species if non_equilibrium else plot_parcel)(ds, plot_path)
         click.echo(f"wrote {plot_path}")
 
 

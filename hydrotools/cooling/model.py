@@ -17,6 +17,7 @@ from hydrotools.config import (
     param,
 )
 from hydrotools.constants import M_PROTON, T_CMB0
+from hydrotools.cooling import chemistry as _chem
 from hydrotools.cooling import cooling as _cool
 from hydrotools.cooling import equilibrium as _eq
 from hydrotools.cooling import evolve as _ev
@@ -32,6 +33,8 @@ LOG_T_MAX = 9.0
 COMPTON_COEFF = 5.41e-36
 
 SPECIES = ("x_HI", "x_HII", "x_HeI", "x_HeII", "x_HeIII", "x_e")
+#: how far the element totals of given species may stray from 1 and y (relative)
+SPECIES_NORM_RTOL = 1e-6
 
 
 def rate_table_step(x: float) -> str | None:
@@ -275,6 +278,153 @@ class CoolingModel:
         _ev.cool_isochoric_grid(e, r, d, self.table, self.params, u_new, T_new, status)
         self._raise_failures(status >= 0, "the implicit cooling step", ("u", e), ("rho", r))
         return u_new.reshape(shape), T_new.reshape(shape)
+
+    # -- non-equilibrium chemistry --------------------------------------------------------
+    def check_species(self, species: Any) -> tuple[np.ndarray, ...]:
+        """The five ion fractions x_HI ... x_HeIII of ``species`` (a mapping, e.g. the output
+        of :meth:`equilibrium`), as float arrays, after checking them.
+
+        Raises
+        ------
+        InputError
+            Naming the value: a missing, non-finite or negative fraction; element totals
+            x_HI + x_HII off 1 or x_HeI + x_HeII + x_HeIII off y by more than
+            :data:`SPECIES_NORM_RTOL`; an ``x_e`` given that is not the ions' charge.
+        """
+        out = []
+        for name in SPECIES[:5]:
+            if name not in species:
+                raise InputError(f"species: {name} is missing (need {', '.join(SPECIES[:5])})")
+            a = np.asarray(to_cgs(species[name], "", name), dtype=float)
+            bad = ~np.isfinite(a) | (a < 0)
+            if np.any(bad):
+                v = float(a.ravel()[int(np.argmax(bad.ravel()))])
+                raise InputError(f"species: {name} = {v!r} must be finite and >= 0")
+            out.append(a)
+        xHI, xHII, xHeI, xHeII, xHeIII = np.broadcast_arrays(*out)
+        y = self.y
+        for what, total, target in (
+            ("x_HI + x_HII", xHI + xHII, 1.0),
+            ("x_HeI + x_HeII + x_HeIII", xHeI + xHeII + xHeIII, y),
+        ):
+            off = np.abs(total / target - 1.0) > SPECIES_NORM_RTOL
+            if np.any(off):
+                v = float(total.ravel()[int(np.argmax(off.ravel()))])
+                raise InputError(
+                    f"species are not normalised: {what} = {v!r}, must be {target!r} "
+                    f"(to {SPECIES_NORM_RTOL:g}, X = {self.hydrogen_fraction!r})"
+                )
+        if "x_e" in species:
+            xe = np.asarray(to_cgs(species["x_e"], "", "x_e"), dtype=float)
+            charge = xHII + xHeII + 2.0 * xHeIII
+            off = ~(np.abs(xe - charge) <= SPECIES_NORM_RTOL * np.maximum(charge, 1e-300))
+            if np.any(off):
+                k = int(np.argmax(np.broadcast_to(off, charge.shape).ravel()))
+                v = float(np.broadcast_to(xe, charge.shape).ravel()[k])
+                raise InputError(
+                    f"species: x_e = {v!r} is not the ions' charge "
+                    f"x_HII + x_HeII + 2 x_HeIII = {float(charge.ravel()[k])!r}"
+                )
+        return xHI, xHII, xHeI, xHeII, xHeIII
+
+    def evolve_species(
+        self,
+        rho: Any,
+        u: Any,
+        species: Any,
+        dt: Any,
+        *,
+        hold_temperature: bool = False,
+        step_factor: float = _chem.STEP_FACTOR,
+        max_substeps: int = 1_000_000,
+    ) -> dict[str, np.ndarray]:
+        """Advance non-equilibrium H+He chemistry and the energy by ``dt`` at fixed density.
+
+        Backward differentiation with sub-cycling (Anninos et al. 1997; Grackle), with the
+        Katz96 rates of this model: :mod:`hydrotools.cooling.chemistry`.
+
+        Parameters
+        ----------
+        rho : array_like
+            Gas density [g cm^-3] (n_H = X rho / m_p).
+        u : array_like
+            Specific internal energy [erg g^-1]; T = mu u / (k / ((gamma-1) m_p)) with the
+            non-equilibrium mu = (1 + 4y) / (1 + y + x_e).
+        species : mapping
+            ``x_HI, x_HII, x_HeI, x_HeII, x_HeIII`` (n_X / n_H; ``x_e`` optional, checked
+            against the charge; other keys ignored), e.g. :meth:`equilibrium`'s output.
+        dt : array_like
+            Step [s], finite and >= 0.
+        hold_temperature : bool
+            Hold T (of ``u`` and the starting species) instead of integrating the energy.
+        step_factor : float
+            Sub-step as a fraction of the shortest chemistry or cooling time scale (0.1, as
+            Grackle); the error is first order in it.
+        max_substeps : int
+            Bound on the sub-steps of each cell.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            The species of :data:`SPECIES` after the step, ``u`` [erg g^-1], ``T`` [K], ``mu``
+            and ``substeps``, each of the broadcast shape of the inputs.
+
+        Raises
+        ------
+        InputError
+            Bad species (:meth:`check_species`), non-positive rho or u, non-finite or
+            negative dt, all naming the value.
+        """
+        ions = self.check_species(species)
+        if not (np.isfinite(step_factor) and step_factor > 0):
+            raise InputError(f"step_factor = {step_factor!r} must be finite and > 0")
+        r = positive_finite(rho, "g/cm^3", "rho")
+        e = positive_finite(u, "erg/g", "u")
+        d = np.asarray(to_cgs(dt, "s", "dt"), dtype=float)
+        bad = ~(np.isfinite(d) & (d >= 0))
+        if np.any(bad):
+            v = float(d.ravel()[int(np.argmax(bad.ravel()))])
+            raise InputError(f"dt = {v!r} s must be finite and >= 0")
+        (r, e, d, *ions), shape = flat_broadcast(r, e, d, *ions)
+        x = np.ascontiguousarray(np.stack(ions, axis=1))
+        nH = self.hydrogen_fraction * r / M_PROTON
+        n = r.size
+        u_out, T_out, x_out = np.empty(n), np.empty(n), np.empty((n, 6))
+        n_sub, status = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        _chem.evolve_chemistry_grid(
+            nH,
+            r,
+            e,
+            x,
+            d,
+            bool(hold_temperature),
+            float(step_factor),
+            int(max_substeps),
+            self.table,
+            self.params,
+            u_out,
+            T_out,
+            x_out,
+            n_sub,
+            status,
+        )
+        self._raise_failures(status >= 0, "the chemistry step", ("rho", r), ("u", e))
+        res = {name: x_out[:, j].reshape(shape) for j, name in enumerate(SPECIES)}
+        res["u"] = u_out.reshape(shape)
+        res["T"] = T_out.reshape(shape)
+        res["mu"] = (1.0 + 4.0 * self.y) / (1.0 + self.y + res["x_e"])
+        res["substeps"] = n_sub.reshape(shape)
+        return res
+
+    def net_cooling_species(self, nH: Any, T: Any, species: Any) -> np.ndarray:
+        """Lambda_net [erg s^-1 cm^-3] of gas with the given (non-equilibrium) ``species``."""
+        ions = self.check_species(species)
+        n, t, shape = self._nH_T(nH, T)
+        (n, t, *ions), shape = flat_broadcast(n.reshape(shape), t.reshape(shape), *ions)
+        out = np.empty(n.size)
+        x = np.ascontiguousarray(np.stack(ions, axis=1))
+        _chem.net_cooling_species_grid(n, t, x, self.table, self.params, out)
+        return out.reshape(shape)
 
 
 @dataclasses.dataclass(frozen=True)
