@@ -40,10 +40,19 @@ def cooling() -> None:
     multiple=True,
     help="Redshift of the table (repeatable); overrides table.redshifts.",
 )
+@click.option(
+    "--self-shielding",
+    "self_shielding",
+    default=None,
+    help="Self-shielding from the UV background: none or rahmati13 (Rahmati et al. 2013); "
+    "sets gas.self_shielding.",
+)
 @output_options
-def table_cmd(config_path, overrides, uvb, redshifts, output, force):
+def table_cmd(config_path, overrides, uvb, redshifts, self_shielding, output, force):
     """Build an equilibrium cooling table over (redshift, n_H, T) and write it as netCDF."""
     extra = []
+    if self_shielding is not None:
+        extra.append(f"gas.self_shielding={self_shielding}")
     if uvb is not None:
         extra.append(f"gas.uvb={uvb}")
     if redshifts:
@@ -64,6 +73,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
             T,
             cfg.rate_table_step_dex,
             progress=bar.update,
+            self_shielding=cfg.gas.self_shielding,
         )
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
     click.echo(f"wrote {output} ({len(cfg.table.redshifts)} x {nH.size} x {T.size} points)")

@@ -370,11 +370,22 @@ INTO_COPY = click.option(
 )
 
 
-def _cooling_model(snap: Snapshot, uvb: str, redshift: float | None, X: float):
+SELF_SHIELDING = click.option(
+    "--self-shielding",
+    "self_shielding",
+    default="none",
+    show_default=True,
+    help="Self-shielding from the UV background: none or rahmati13 (Rahmati et al. 2013).",
+)
+
+
+def _cooling_model(
+    snap: Snapshot, uvb: str, redshift: float | None, X: float, self_shielding: str = "none"
+):
     from hydrotools.cooling import CoolingModel, uvb_from_name
 
     z = snap.meta.redshift if redshift is None else redshift
-    return CoolingModel(X, uvb_from_name(uvb), z)
+    return CoolingModel(X, uvb_from_name(uvb), z, self_shielding=self_shielding)
 
 
 @post.command("phase")
@@ -429,8 +440,19 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
 @output_options
 @click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
 @INTO_COPY
+@SELF_SHIELDING
 def cooling_cmd(
-    snapshot, units_text, uvb, redshift, X, table_path, output, force, as_json, into_copy
+    snapshot,
+    units_text,
+    uvb,
+    redshift,
+    X,
+    table_path,
+    output,
+    force,
+    as_json,
+    into_copy,
+    self_shielding,
 ):
     """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle."""
     from hydrotools.cooling.tables import CoolingTableLookup
@@ -440,7 +462,7 @@ def cooling_cmd(
     if into_copy is not None:
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
-    model = _cooling_model(snap, uvb, redshift, X)
+    model = _cooling_model(snap, uvb, redshift, X, self_shielding)
     table = None
     if table_path is not None:
         table = CoolingTableLookup(open_dataset(table_path), model.redshift)
@@ -460,6 +482,7 @@ def cooling_cmd(
         uvb=uvb,
         redshift=model.redshift,
         hydrogen_fraction=X,
+        self_shielding=self_shielding,
         table=None if table_path is None else str(table_path),
     )
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)

@@ -63,6 +63,7 @@ from hydrotools.cooling.equilibrium import (
     P_G_HI,
     P_Y,
     rate,
+    shielding_factor,
     table_index,
 )
 from hydrotools.cooling.rates import A_D, A_HEII, A_HEIII, A_HII, G_EHEI, G_EHEII, G_EHI
@@ -236,7 +237,8 @@ def evolve_chemistry(nH, rho, u, s0, dt, hold_T, step_factor, max_sub, table, pa
     """
     y = params[P_Y]
     T_min, T_max = table_T_range(params)
-    photo = (params[P_G_HI], params[P_G_HEI], params[P_G_HEII])
+    fs = shielding_factor(nH, params)  # Rahmati et al. 2013 (1 without self-shielding)
+    photo = (params[P_G_HI] * fs, params[P_G_HEI] * fs, params[P_G_HEII])
     s = s0
     xe = s[1] + s[3] + 2.0 * s[4]
     T = _mu(xe, y) * u / U_PER_T

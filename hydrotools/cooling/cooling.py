@@ -36,6 +36,7 @@ from hydrotools.cooling.equilibrium import (
     P_TCMB,
     P_Y,
     rate,
+    shielding_factor,
     solve_equilibrium,
     solve_equilibrium_at,
     table_index,
@@ -84,6 +85,7 @@ def channels(nH, T, i, w, xHI, xHII, xHeI, xHeII, xHeIII, xe, table, params):
     :func:`~hydrotools.cooling.equilibrium.solve_equilibrium`.
     """
     n2 = nH * nH * xe  # n_e n_H
+    fs = shielding_factor(nH, params)
     return (
         rate(table, i, w, C_EXC_HI) * n2 * xHI,
         rate(table, i, w, C_EXC_HEII) * n2 * xHeII,
@@ -96,8 +98,8 @@ def channels(nH, T, i, w, xHI, xHII, xHeI, xHeII, xHeIII, xe, table, params):
         rate(table, i, w, C_DIEL_HEII) * n2 * xHeII,
         rate(table, i, w, C_FF) * n2 * (xHII + xHeII + 4.0 * xHeIII),
         params[P_COMPTON] * nH * xe * (T - params[P_TCMB]),
-        nH * xHI * params[P_E_HI],
-        nH * xHeI * params[P_E_HEI],
+        nH * xHI * params[P_E_HI] * fs,
+        nH * xHeI * params[P_E_HEI] * fs,
         nH * xHeII * params[P_E_HEII],
     )
 

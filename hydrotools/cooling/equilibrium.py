@@ -44,8 +44,13 @@ _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
     P_E_HEII,
     P_COMPTON,  # 5.41e-36 (1+z)^4 [erg s^-1 K^-1]
     P_TCMB,  # T_CMB(z) [K]
+    P_SSH_N,  # self-shielding density n_H,SSh [cm^-3]; 0: no self-shielding
+    P_SSH_A1,  # Rahmati et al. (2013) eq. 14 exponents alpha_1, alpha_2, beta and f
+    P_SSH_A2,
+    P_SSH_B,
+    P_SSH_F,
     N_PARAMS,
-) = range(14)
+) = range(19)
 
 #: relative tolerance on x_e = n_e / n_H
 XE_RTOL = 1e-12
@@ -62,6 +67,7 @@ def make_params(
     photo: np.ndarray,
     compton: float,
     T_cmb: float,
+    shielding: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0),
 ) -> np.ndarray:
     """Pack the scalars every kernel needs into one float64 vector (layout ``P_*`` above).
 
@@ -79,6 +85,9 @@ def make_params(
         Compton coefficient 5.41e-36 (1+z)^4 [erg s^-1 K^-1].
     T_cmb : float
         CMB temperature at the redshift [K].
+    shielding : tuple of 5 float
+        n_H,SSh [cm^-3], alpha_1, alpha_2, beta, f of :func:`shielding_factor`
+        (:func:`hydrotools.cooling.shielding.rahmati13_parameters`); n_H,SSh = 0: none.
     """
     p = np.zeros(N_PARAMS)
     p[P_LOGT0] = log_T_min
@@ -89,7 +98,25 @@ def make_params(
     p[P_G_HI : P_E_HEII + 1] = photo
     p[P_COMPTON] = compton
     p[P_TCMB] = T_cmb
+    p[P_SSH_N : P_SSH_F + 1] = shielding
     return p
+
+
+@numba.njit(inline="always", **_JIT)
+def shielding_factor(nH: float, params: np.ndarray) -> float:
+    """Gamma_phot / Gamma_UVB of Rahmati et al. (2013, MNRAS 430, 2427) eq. 14,
+    ``(1 - f) [1 + (n_H / n_SSh)^beta]^alpha_1 + f [1 + n_H / n_SSh]^alpha_2``, with the
+    parameters in ``params`` (1 where n_SSh = 0: no self-shielding). It multiplies the
+    photo-ionisation and photo-heating rates of H0 and He0 (He+ is left unshielded, as
+    Grackle's self-shielding method 3 does)."""
+    n0 = params[P_SSH_N]
+    if n0 <= 0.0:
+        return 1.0
+    x = nH / n0
+    f = params[P_SSH_F]
+    return (1.0 - f) * (1.0 + x ** params[P_SSH_B]) ** params[P_SSH_A1] + f * (1.0 + x) ** params[
+        P_SSH_A2
+    ]
 
 
 @numba.njit(inline="always", **_JIT)
@@ -152,8 +179,9 @@ def solve_equilibrium_at(nH, i, w, x_guess, table, params):
     gHep = rate(table, i, w, G_EHEII)
     y = params[P_Y]
     inv_nH = 1.0 / nH
-    pH = params[P_G_HI] * inv_nH
-    pHe0 = params[P_G_HEI] * inv_nH
+    fs = shielding_factor(nH, params)
+    pH = params[P_G_HI] * fs * inv_nH
+    pHe0 = params[P_G_HEI] * fs * inv_nH
     pHep = params[P_G_HEII] * inv_nH
     x_max = 1.0 + 2.0 * y
 

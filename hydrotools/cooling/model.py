@@ -22,6 +22,7 @@ from hydrotools.cooling import cooling as _cool
 from hydrotools.cooling import equilibrium as _eq
 from hydrotools.cooling import evolve as _ev
 from hydrotools.cooling.rates import build_rate_table
+from hydrotools.cooling.shielding import SHIELDING_NAMES, shielding_parameters
 from hydrotools.cooling.uvb import NoUVB, UVBackground, uvb_from_name
 from hydrotools.errors import ConfigError, ConvergenceError, InputError
 from hydrotools.units import flat_broadcast, positive_finite, to_cgs
@@ -35,6 +36,16 @@ COMPTON_COEFF = 5.41e-36
 SPECIES = ("x_HI", "x_HII", "x_HeI", "x_HeII", "x_HeIII", "x_e")
 #: how far the element totals of given species may stray from 1 and y (relative)
 SPECIES_NORM_RTOL = 1e-6
+
+
+def shielding_check(name: str, uvb: UVBackground | str) -> str | None:
+    """Why a self-shielding option is refused (unknown, or without a UV background), or None."""
+    if name not in SHIELDING_NAMES:
+        return f"must be one of {', '.join(SHIELDING_NAMES)}, got {name!r}"
+    no_uvb = uvb == "none" if isinstance(uvb, str) else isinstance(uvb, NoUVB)
+    if name != "none" and no_uvb:
+        return f"{name!r} shields gas from a UV background, but the UV background is none"
+    return None
 
 
 def rate_table_step(x: float) -> str | None:
@@ -59,6 +70,10 @@ class CoolingModel:
     log_T_step : float
         Spacing [dex] of the rate table the kernels interpolate (linear in the rate, on
         log10 T = 1..9). 1e-3 dex keeps interpolated rates within 2e-4 of the fits above 1e4 K.
+    self_shielding : str
+        ``"none"`` or ``"rahmati13"`` (:mod:`hydrotools.cooling.shielding`: H0 and He0
+        photo-rates suppressed with n_H as Rahmati et al. 2013 eq. 14, Table 2 at the
+        redshift); needs a UV background.
 
     Attributes
     ----------
@@ -78,6 +93,7 @@ class CoolingModel:
     uvb: UVBackground = dataclasses.field(default_factory=NoUVB)
     redshift: float = 0.0
     log_T_step: float = 1e-3
+    self_shielding: str = "none"
     table: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
     params: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
 
@@ -88,6 +104,9 @@ class CoolingModel:
         why = rate_table_step(self.log_T_step)
         if why:
             raise ConfigError("log_T_step", why)
+        why = shielding_check(self.self_shielding, self.uvb)
+        if why:
+            raise ConfigError("self_shielding", why)
         table = build_rate_table(LOG_T_MIN, LOG_T_MAX, self.log_T_step)
         n_T = table.shape[0]
         photo = self.uvb.rates(self.redshift).as_array()
@@ -100,6 +119,7 @@ class CoolingModel:
             photo,
             COMPTON_COEFF * zp1**4,
             T_CMB0 * zp1,
+            shielding_parameters(self.self_shielding, self.redshift),
         )
         object.__setattr__(self, "table", table)
         object.__setattr__(self, "params", params)
@@ -442,6 +462,8 @@ class Gas:
         UV background by name (:func:`~hydrotools.cooling.uvb.uvb_from_name`).
     redshift : float
         Redshift of the UV background and the Compton term.
+    self_shielding : str
+        ``none`` or ``rahmati13`` (:attr:`CoolingModel.self_shielding`).
     """
 
     hydrogen_fraction: float = param(0.76, doc="hydrogen mass fraction X", check=open_unit_interval)
@@ -451,12 +473,22 @@ class Gas:
     redshift: float = param(
         0.0, doc="redshift of the UV background and Compton term", check=(finite, non_negative)
     )
+    self_shielding: str = param(
+        "none", doc="self-shielding from the UV background: none or rahmati13 (needs a uvb)"
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)
+        why = shielding_check(self.self_shielding, self.uvb)
+        if why:
+            raise ConfigError("self_shielding", why)
 
     def cooling(self, log_T_step: float = 1e-3) -> CoolingModel:
         """The :class:`CoolingModel` of this gas (its UV background read by name)."""
         return CoolingModel(
-            self.hydrogen_fraction, uvb_from_name(self.uvb), self.redshift, log_T_step
+            self.hydrogen_fraction,
+            uvb_from_name(self.uvb),
+            self.redshift,
+            log_T_step,
+            self.self_shielding,
         )

@@ -69,6 +69,7 @@ def build_table(
     T: np.ndarray,
     log_T_step: float = 1e-3,
     progress: Callable[[int], None] | None = None,
+    self_shielding: str = "none",
 ) -> xr.Dataset:
     """Equilibrium cooling on a ``(redshift, n_H, T)`` grid.
 
@@ -88,6 +89,9 @@ def build_table(
         Rate-table spacing [dex] of :class:`CoolingModel`.
     progress : callable, optional
         Called with the number of grid points finished since the last call.
+    self_shielding : str
+        ``none`` or ``rahmati13`` (:attr:`CoolingModel.self_shielding`), recorded in the
+        ``self_shielding`` attribute.
 
     Returns
     -------
@@ -102,7 +106,7 @@ def build_table(
             raise InputError(f"the {name} grid is empty")
         if arr.size > 1 and np.any(np.diff(arr) <= 0):
             raise InputError(f"the {name} grid must increase strictly")
-    base = CoolingModel(hydrogen_fraction, uvb, float(redshifts[0]), log_T_step)
+    base = CoolingModel(hydrogen_fraction, uvb, float(redshifts[0]), log_T_step, self_shielding)
     names = [*CHANNEL_NAMES, "cooling", "heating", "net_cooling", *SPECIES, "mu", "cooling_time"]
     shape = (len(redshifts), nH.size, T.size)
     data = {name: np.empty(shape) for name in names}
@@ -159,6 +163,12 @@ def build_table(
         helium_fraction=1.0 - hydrogen_fraction,
         compton="Ikeuchi & Ostriker 1986: 5.41e-36 n_e (T - T_CMB) (1+z)^4 erg s^-1 cm^-3",
         rate_table_step_dex=log_T_step,
+        self_shielding=self_shielding,
+        self_shielding_reference=(
+            "Rahmati et al. 2013, MNRAS 430, 2427, eq. 14 and Table 2 (H0 and He0 photo-rates)"
+            if self_shielding == "rahmati13"
+            else "none"
+        ),
     )
     return ds
 

@@ -267,3 +267,20 @@ def test_results_added_to_a_copy_of_the_snapshot(gadget4_path, tmp_path):
     assert r.exit_code == 2 and "--force" in r.output
     r = run("post", "sfr", copy, "-o", tmp_path / "u.nc", "--into-copy", tmp_path / "again.hdf5")
     assert r.exit_code == 2 and "PartType0 already has" in r.output
+
+
+def test_cooling_with_self_shielding(gadget4_path, tmp_path):
+    """Rahmati et al. (2013) shielding raises x_HI of the dense gas; without a UVB: exit 2."""
+    args = ["post", "cooling", gadget4_path, "--uvb", "treecool"]
+    assert run(*args, "-o", tmp_path / "a.nc").exit_code == 0
+    r = run(*args, "--self-shielding", "rahmati13", "-o", tmp_path / "b.nc")
+    assert r.exit_code == 0, r.output
+    a, b = open_dataset(tmp_path / "a.nc"), open_dataset(tmp_path / "b.nc")
+    assert np.all(b["x_HI"].values >= a["x_HI"].values * (1 - 1e-12))
+    # this box is hot (~4e4 K, collisionally ionised): shielding moves x_HI only slightly
+    assert np.all(b["x_HI"].values > (1 + 1e-6) * a["x_HI"].values)
+    r = run(
+        "post", "cooling", gadget4_path, "--self-shielding", "rahmati13", "-o", tmp_path / "c.nc"
+    )
+    assert r.exit_code == 2 and "self_shielding" in r.output
+    assert not (tmp_path / "c.nc").exists()
