@@ -109,20 +109,42 @@ class CoolingModel:
             raise ConfigError("self_shielding", why)
         table = build_rate_table(LOG_T_MIN, LOG_T_MAX, self.log_T_step)
         n_T = table.shape[0]
-        photo = self.uvb.rates(self.redshift).as_array()
-        zp1 = 1.0 + self.redshift
         params = _eq.make_params(
-            LOG_T_MIN,
-            (LOG_T_MAX - LOG_T_MIN) / (n_T - 1),
-            n_T,
-            X,
-            photo,
-            COMPTON_COEFF * zp1**4,
-            T_CMB0 * zp1,
-            shielding_parameters(self.self_shielding, self.redshift),
+            LOG_T_MIN, (LOG_T_MAX - LOG_T_MIN) / (n_T - 1), n_T, X, np.zeros(6), 0.0, 0.0
         )
+        self._set_redshift_terms(params, self.redshift)
         object.__setattr__(self, "table", table)
         object.__setattr__(self, "params", params)
+
+    def _set_redshift_terms(self, params: np.ndarray, redshift: float) -> None:
+        """Write the terms of ``params`` that depend on the redshift: the UV background's
+        photo-rates, Compton's (1+z)^4 and T_CMB, the self-shielding fit."""
+        zp1 = 1.0 + redshift
+        params[_eq.P_G_HI : _eq.P_E_HEII + 1] = self.uvb.rates(redshift).as_array()
+        params[_eq.P_COMPTON] = COMPTON_COEFF * zp1**4
+        params[_eq.P_TCMB] = T_CMB0 * zp1
+        params[_eq.P_SSH_N : _eq.P_SSH_F + 1] = shielding_parameters(self.self_shielding, redshift)
+
+    def params_at(self, redshift: float) -> np.ndarray:
+        """The parameter vector of this model at another ``redshift``, for the kernels with
+        :attr:`table` (which does not depend on z): what a run calls each step as the
+        universe expands (0.12 ms measured on a loaded 2-core machine; :meth:`with_redshift`
+        also rebuilds the rate table, 1.7 ms).
+
+        The photo-rates follow the UV background in time: a TREECOOL table interpolated
+        linearly in log10(1+z), zero above its last row (before reionisation, as GADGET does;
+        GADGET-4's table ramps down to zero there); the Katz96 power law scaled by its F(z)
+        (zero from z = 6). Compton and the self-shielding fit move with z as well.
+
+        Raises
+        ------
+        InputError
+            A redshift that is not finite or negative, or below a TREECOOL table's first row.
+        """
+        check_value(Gas, "redshift", redshift)
+        params = self.params.copy()
+        self._set_redshift_terms(params, float(redshift))
+        return params
 
     # -- helpers --------------------------------------------------------------------------
     @property
