@@ -24,7 +24,7 @@ import xarray as xr
 
 from hydrotools.config import build
 from hydrotools.constants import M_SUN, YEAR
-from hydrotools.cooling.parcel import evolve_parcel
+from hydrotools.cooling.parcel import evolve_parcel, evolve_parcel_species
 from hydrotools.errors import DataFileError
 from hydrotools.sph.config import SPHRunConfig
 from hydrotools.sph.simulation import gas_particle_mass
@@ -41,13 +41,17 @@ def run_config(ds: xr.Dataset) -> SPHRunConfig:
 
 
 def cooling_reference(ds: xr.Dataset, cfg: SPHRunConfig) -> xr.Dataset:
-    """``cooling evolve`` for the box's gas: its initial mean n_H and T, the run's UVB."""
+    """``cooling evolve`` for the box's gas: its initial mean n_H and T, the run's UVB (and
+    ``--non-equilibrium`` when the run's chemistry is)."""
     ph = cfg.physics
     model = ph.gas.cooling()
     t_end = float(ds["time"][-1]) * _time_unit(ds)
     step = ph.cooling_time_step if ph.cooling_time_step > 0 else 0.01
     nH0 = float(ds["mean_nH"][0])
-    return evolve_parcel(model, nH0, float(ds["mean_temperature"][0]), t_end, step, n_output=400)
+    T0 = float(ds["mean_temperature"][0])
+    if ph.chemistry == "non_equilibrium":  # the same chemistry, sub-steps of at most step
+        return evolve_parcel_species(model, nH0, T0, t_end, n_output=400, step_factor=step)
+    return evolve_parcel(model, nH0, T0, t_end, step, n_output=400)
 
 
 def _time_unit(ds: xr.Dataset) -> float:

@@ -94,6 +94,12 @@ class PhysicsConfig:
     cooling_time_step: float = param(
         0.0, doc="limit dt to this fraction of the cooling time (0: no limit)", check=non_negative
     )
+    chemistry: str = param(
+        "equilibrium",
+        doc="equilibrium | non_equilibrium (the six species per particle, evolved with "
+        "hydrotools.cooling.chemistry; needs cooling: direct)",
+        check=one_of("equilibrium", "non_equilibrium"),
+    )
     gas: Gas = section(Gas)
     star_formation: str = param(
         "none", doc="none | sh03 | katz96", check=one_of("none", "sh03", "katz96")
@@ -115,6 +121,10 @@ class PhysicsConfig:
     def __post_init__(self) -> None:
         if self.cooling == "table" and not self.cooling_table:
             raise ConfigError("cooling_table", "cooling: table needs a cooling_table file")
+        if self.chemistry == "non_equilibrium" and self.cooling != "direct":
+            raise ConfigError(
+                "chemistry", f"non_equilibrium needs cooling: direct, got {self.cooling!r}"
+            )
         if self.winds and self.star_formation != "sh03":
             raise ConfigError("winds", "SH03 winds need star_formation: sh03")
 

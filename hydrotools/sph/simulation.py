@@ -28,7 +28,15 @@ from hydrotools.sph import ics, schemes
 from hydrotools.sph.config import SchemeConfig, SPHRunConfig
 from hydrotools.sph.particles import DECOUPLED_UNTIL, Particles, SPHParams
 from hydrotools.sph.step import compute_forces, conserved, courant_step, kdk_step, sort_by_cell
-from hydrotools.sph.subgrid import SFR, X_COLD, Stars, Subgrid, equilibrium_state
+from hydrotools.sph.subgrid import (
+    SFR,
+    X_COLD,
+    Stars,
+    Subgrid,
+    equilibrium_state,
+    species_from_snapshot,
+    species_snapshot_fields,
+)
 from hydrotools.sph.timebins import advance
 from hydrotools.units import UnitSystem
 
@@ -119,6 +127,7 @@ def _gas(p: Particles, prm: SPHParams, units: UnitSystem) -> dict[str, np.ndarra
         out["ColdGasFraction"] = p.extra[X_COLD]
     if DECOUPLED_UNTIL in p.extra:
         out["WindDecoupledUntil"] = p.extra[DECOUPLED_UNTIL]
+    out.update(species_snapshot_fields(p))  # non-equilibrium chemistry's species
     return out
 
 
@@ -162,6 +171,7 @@ def particles_from_snapshot(snap: dict, prm: SPHParams) -> Particles:
         scheme.read_force_state(p, g)
     if "WindDecoupledUntil" in g:
         p.extra[DECOUPLED_UNTIL] = np.array(g["WindDecoupledUntil"], dtype=float)
+    species_from_snapshot(p, g)
     return p
 
 

@@ -36,6 +36,14 @@ particle is updated at its own density:
   falls below ``wind_recouple_density``
   rho_th (GADGET's free-travel length and density factor).
 
+With ``chemistry: non_equilibrium`` single-phase gas carries the five ion fractions
+x_HI ... x_HeIII (n_X / n_H) in :attr:`Particles.extra` (initialised at the first step from
+the equilibrium at the particle's u) and cools with
+:func:`hydrotools.cooling.chemistry.evolve_chemistry` (backward differentiation sub-cycled on
+0.1 of the chemistry and cooling times, Grackle's factor); snapshots hold them under GADGET-4's
+``NeutralHydrogenAbundance`` and ``ElectronAbundance`` and the names of
+:data:`SPECIES_FIELDS` for the rest. Multiphase (SH03) particles keep their species unchanged.
+
 Inside, the microphysics is cgs; the particles are in the run's
 :class:`~hydrotools.units.UnitSystem`, converted here and nowhere else.
 """
@@ -51,7 +59,13 @@ import numba
 import numpy as np
 
 from hydrotools.constants import GAMMA, KPC, M_PROTON
-from hydrotools.cooling.cooling import NO_LOOKUP, net_cooling_state, temperature_from_u_with
+from hydrotools.cooling.chemistry import STEP_FACTOR, evolve_chemistry_grid
+from hydrotools.cooling.cooling import (
+    NO_LOOKUP,
+    U_PER_T,
+    net_cooling_state,
+    temperature_from_u_with,
+)
 from hydrotools.cooling.equilibrium import P_X
 from hydrotools.cooling.evolve import cool_isochoric_with, cooling_time
 from hydrotools.cooling.tables import CoolingTableLookup
@@ -80,6 +94,16 @@ _JIT = {"cache": True, "nogil": True}
 #: fraction (absent before the first step)
 SFR = "sfr"
 X_COLD = "x_cold"
+#: non-equilibrium chemistry: the ion fractions in :attr:`Particles.extra` and their snapshot
+#: names (GADGET-4's for H0 and e; x_e is the ions' charge, written, not stored)
+SPECIES_FIELDS = {
+    "x_HI": "NeutralHydrogenAbundance",
+    "x_HII": "IonizedHydrogenAbundance",
+    "x_HeI": "NeutralHeliumAbundance",
+    "x_HeII": "HeliumIIAbundance",
+    "x_HeIII": "HeliumIIIAbundance",
+}
+ELECTRON_FIELD = "ElectronAbundance"
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -137,6 +161,23 @@ def equilibrium_state(physics: PhysicsConfig, nH: float, T: float) -> tuple[floa
     gas = physics.gas
     rho = nH * M_PROTON / gas.hydrogen_fraction
     return rho, float(gas.cooling().internal_energy(nH, T))
+
+
+def species_snapshot_fields(p: Particles) -> dict[str, np.ndarray]:
+    """The species of non-equilibrium chemistry as snapshot fields (n_X / n_H, GADGET-4's
+    ``ElectronAbundance`` among them); empty when the run carries none."""
+    if "x_HI" not in p.extra:
+        return {}
+    out = {SPECIES_FIELDS[k]: p.extra[k] for k in SPECIES_FIELDS}
+    out[ELECTRON_FIELD] = p.extra["x_HII"] + p.extra["x_HeII"] + 2.0 * p.extra["x_HeIII"]
+    return out
+
+
+def species_from_snapshot(p: Particles, gas: dict) -> None:
+    """Read the species back for a restart (nothing when the snapshot has none)."""
+    if SPECIES_FIELDS["x_HI"] in gas:
+        for k, name in SPECIES_FIELDS.items():
+            p.extra[k] = np.array(gas[name], dtype=float)
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -280,8 +321,8 @@ class Subgrid:
         p.c = scheme.sound_speed(p.P, p.rho, prm)
 
     def temperatures(self, p: Particles, prm: SPHParams) -> np.ndarray:
-        """Temperature [K] of every gas particle (equilibrium mu; the effective temperature
-        of multiphase gas)."""
+        """Temperature [K] of every gas particle (equilibrium mu, or the mu of its own species
+        with non-equilibrium chemistry; the effective temperature of multiphase gas)."""
         T, _ = self._T_tcool(p, prm)
         return T
 
@@ -290,6 +331,16 @@ class Subgrid:
         T = np.empty(p.n)
         t_cool = np.empty(p.n)
         cooling_times(u, rho, self.cooling.table, self.cooling.params, self.lookup, T, t_cool)
+        if "x_HI" in p.extra:  # non-equilibrium: T and Lambda_net of the particle's species
+            m = self.cooling
+            y = m.y
+            xe = p.extra["x_HII"] + p.extra["x_HeII"] + 2.0 * p.extra["x_HeIII"]
+            T = (1.0 + 4.0 * y) / (1.0 + y + xe) * u / U_PER_T
+            T_lo, T_hi = m.T_range
+            T = np.clip(T, T_lo, T_hi)
+            nH = m.hydrogen_fraction * rho / M_PROTON
+            net = m.net_cooling_species(nH, T, {k: p.extra[k] for k in SPECIES_FIELDS})
+            t_cool = cooling_time(u, rho, net)
         return T, t_cool
 
     def time_step(self, p: Particles, prm: SPHParams) -> float:
@@ -348,12 +399,13 @@ class Subgrid:
         if self.cfg.cooling == "table":
             rep.off_table = self._check_table_range(rho, active)
         u_new, x, rate = np.empty(p.n), np.empty(p.n), np.empty(p.n)
+        non_eq = self.cfg.chemistry == "non_equilibrium"
         failed = gas_step(
             u,
             rho,
             dt_s,
             active,
-            self.cfg.cooling != "off",
+            self.cfg.cooling != "off" and not non_eq,
             self.sh03 is not None,
             self.s,
             self.cooling.table,
@@ -365,6 +417,9 @@ class Subgrid:
         )
         if failed:
             raise ConvergenceError(f"the cooling solve failed for {failed} gas particles")
+        if non_eq:
+            single = active if self.sh03 is None else active & (rho <= self.s[S_RHOTH])
+            u_new[single] = self._chemistry_step(p, rho, u, dt_s, single)
         if self.katz96 is not None:
             rate = self._katz96_rate(p, prm, rho, u, active)
         rep.radiated_energy = float(np.sum(p.mass * (u - u_new))) / self.units.specific_energy
@@ -375,6 +430,46 @@ class Subgrid:
         if self.cfg.star_formation != "none":
             next_id = self._form_stars(p, stars, prm, rate * dt_s, rep, next_id)
         return rep, next_id
+
+    def _chemistry_step(self, p, rho, u, dt_s, sel) -> np.ndarray:
+        """Non-equilibrium species and u of the particles ``sel`` after ``dt_s`` [s]; the
+        species start from the equilibrium at the particles' u the first time."""
+        m = self.cooling
+        if "x_HI" not in p.extra:
+            nH = m.hydrogen_fraction * rho / M_PROTON
+            eq = m.equilibrium(nH, m.temperature(nH, u))
+            for k in SPECIES_FIELDS:
+                p.extra[k] = eq[k].copy()
+        k = np.nonzero(sel)[0]
+        x = np.ascontiguousarray(np.stack([p.extra[s][k] for s in SPECIES_FIELDS], axis=1))
+        nH = m.hydrogen_fraction * rho[k] / M_PROTON
+        n = k.size
+        u_out, T_out, x_out = np.empty(n), np.empty(n), np.empty((n, 6))
+        n_sub, status = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        evolve_chemistry_grid(
+            nH,
+            rho[k],
+            u[k],
+            x,
+            np.full(n, dt_s),
+            False,
+            STEP_FACTOR,
+            1_000_000,
+            m.table,
+            m.params,
+            u_out,
+            T_out,
+            x_out,
+            n_sub,
+            status,
+        )
+        if np.any(status < 0):
+            raise ConvergenceError(
+                f"the chemistry step failed for {int(np.sum(status < 0))} gas particles"
+            )
+        for j, s in enumerate(SPECIES_FIELDS):
+            p.extra[s][k] = x_out[:, j]
+        return u_out
 
     def _katz96_rate(self, p, prm, rho, u, active) -> np.ndarray:
         """c_* / t_g [s^-1] of the gas that meets Katz96's criteria (zero elsewhere)."""
