@@ -96,18 +96,28 @@ def cool_isochoric_with(u_old, rho, dt, table, params, lookup):
     cooling table, :meth:`hydrotools.cooling.tables.CoolingTableLookup.packed`) when it is not
     empty; the floor and ceiling are then the table's temperature range. ``params`` still
     supplies X and y."""
+    r = cool_isochoric_warm(u_old, rho, dt, -1.0, table, params, lookup)
+    return r[0], r[1], r[3]
+
+
+@numba.njit(**_JIT)
+def cool_isochoric_warm(u_old, rho, dt, xe_guess, table, params, lookup):
+    """:func:`cool_isochoric_with` warm-started: T(u_old) and the x_e iteration start from
+    ``xe_guess`` (the particle's electron abundance of its previous step, as GADGET keeps
+    ``Ne``; <= 0: from scratch). Returns ``(u_new, T_new, x_e_new, status)``; the answer is
+    the cold start's to the solvers' tolerances, only the iterations to reach it differ."""
     nH = params[P_X] * rho / M_PROTON
     T_min, T_max = T_range(params, lookup)
-    T0, xe, st = temperature_from_u_with(nH, u_old, -1.0, table, params, lookup)
+    T0, xe, st = temperature_from_u_with(nH, u_old, xe_guess, table, params, lookup)
     if st < 0:
-        return u_old, T0, -1
+        return u_old, T0, xe, -1
     if st != 0:  # u_old off the table: start from the clamped end of it
         _, xe, _ = net_cooling_state(nH, T0, xe, table, params, lookup)
         u_old = u_of(T0, xe, params)
     args = (nH, rho, u_old, dt, table, params, lookup)
     fa, xe, _ = _residual(T0, xe, args)
     if fa == 0.0 or dt == 0.0:
-        return u_old, T0, 0
+        return u_old, T0, xe, 0
     # bracket: walk from T0 in the direction of the net rate until g changes sign
     down = fa > 0.0
     a = np.log(T0)
@@ -119,22 +129,22 @@ def cool_isochoric_with(u_old, rho, dt, table, params, lookup):
             b = end
         fb, xe, it = _residual_lnT(b, xe, args)
         if it < 0:
-            return u_old, np.exp(b), -1
+            return u_old, np.exp(b), xe, -1
         if (fb <= 0.0) if down else (fb >= 0.0):
             break
         if b == end:  # no root inside the table: floor (cooling) or ceiling (heating)
-            return u_of(np.exp(b), xe, params), np.exp(b), 1 if down else 2
+            return u_of(np.exp(b), xe, params), np.exp(b), xe, 1 if down else 2
         a, fa = b, fb
     if fb == 0.0:
-        return u_of(np.exp(b), xe, params), np.exp(b), 0
+        return u_of(np.exp(b), xe, params), np.exp(b), xe, 0
     # g is known to rounding only: stop at its noise level, 1e-15 u_old
     lnT, xe, status = regula_falsi(
         _residual_lnT, args, a, fa, b, fb, xe, 1e-15 * u_old, T_RTOL, MAX_ITER
     )
     if status < 0:
-        return u_old, np.exp(lnT), -1
+        return u_old, np.exp(lnT), xe, -1
     T = np.exp(lnT)
-    return u_of(T, xe, params), T, 0
+    return u_of(T, xe, params), T, xe, 0
 
 
 @numba.njit(parallel=True, **_JIT)

@@ -67,7 +67,7 @@ from hydrotools.cooling.cooling import (
     temperature_from_u_with,
 )
 from hydrotools.cooling.equilibrium import P_X
-from hydrotools.cooling.evolve import cool_isochoric_with, cooling_time
+from hydrotools.cooling.evolve import cool_isochoric_warm, cooling_time
 from hydrotools.cooling.tables import CoolingTableLookup
 from hydrotools.errors import ConvergenceError, DataFileError, InputError
 from hydrotools.io.datasets import open_dataset
@@ -104,10 +104,14 @@ SPECIES_FIELDS = {
     "x_HeIII": "HeliumIIIAbundance",
 }
 ELECTRON_FIELD = "ElectronAbundance"
+#: equilibrium chemistry: n_e / n_H of each particle's last cooling step (its warm start)
+X_E = "x_e"
 
 
 @numba.njit(parallel=True, **_JIT)
-def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u, out_x, out_rate):
+def gas_step(
+    u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u, out_x, out_rate, xe, out_xe
+):
     """Specific energies after a step of every gas particle (SH03 relaxation or cooling).
 
     Parameters
@@ -125,6 +129,10 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
     out_u, out_x, out_rate : numpy.ndarray, shape (N,)
         New specific energy, cold fraction x and star formation rate per unit mass
         (1 - beta) x / t* [s^-1] (zero for single-phase gas).
+    xe, out_xe : numpy.ndarray, shape (N,)
+        The electron abundance n_e / n_H of each particle's previous step, which warm-starts
+        T(u) and the x_e iteration (<= 0: from scratch; GADGET keeps ``Ne`` for this), and
+        the new one (-1 where not cooled: multiphase gas).
 
     Returns
     -------
@@ -137,6 +145,7 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
         out_x[i] = 0.0
         out_rate[i] = 0.0
         out_u[i] = u[i]
+        out_xe[i] = xe[i]
         if not active[i]:
             continue
         if sh03 and rho[i] > s[S_RHOTH]:
@@ -146,9 +155,13 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
             out_x[i] = x
             out_rate[i] = sfr_per_mass(x, t_star, s[S_BETA])
             out_u[i] = relaxed_energy(u[i], dt, x, u_eff, t_star, A, s[S_BETA])
+            out_xe[i] = -1.0
         elif cooling:
-            u_new, _, st = cool_isochoric_with(u[i], rho[i], dt, table, params, lookup)
+            u_new, _, xe_new, st = cool_isochoric_warm(
+                u[i], rho[i], dt, xe[i], table, params, lookup
+            )
             out_u[i] = u_new
+            out_xe[i] = xe_new
             if st < 0:
                 failed[i] = 1
     return failed.sum()
@@ -167,7 +180,7 @@ def species_snapshot_fields(p: Particles) -> dict[str, np.ndarray]:
     """The species of non-equilibrium chemistry as snapshot fields (n_X / n_H, GADGET-4's
     ``ElectronAbundance`` among them); empty when the run carries none."""
     if "x_HI" not in p.extra:
-        return {}
+        return {ELECTRON_FIELD: p.extra[X_E]} if X_E in p.extra else {}
     out = {SPECIES_FIELDS[k]: p.extra[k] for k in SPECIES_FIELDS}
     out[ELECTRON_FIELD] = p.extra["x_HII"] + p.extra["x_HeII"] + 2.0 * p.extra["x_HeIII"]
     return out
@@ -178,6 +191,8 @@ def species_from_snapshot(p: Particles, gas: dict) -> None:
     if SPECIES_FIELDS["x_HI"] in gas:
         for k, name in SPECIES_FIELDS.items():
             p.extra[k] = np.array(gas[name], dtype=float)
+    elif ELECTRON_FIELD in gas:  # equilibrium chemistry: the warm start of the next step
+        p.extra[X_E] = np.array(gas[ELECTRON_FIELD], dtype=float)
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -400,6 +415,8 @@ class Subgrid:
             rep.off_table = self._check_table_range(rho, active)
         u_new, x, rate = np.empty(p.n), np.empty(p.n), np.empty(p.n)
         non_eq = self.cfg.chemistry == "non_equilibrium"
+        xe_old = p.extra.get(X_E, np.full(p.n, -1.0))
+        xe_new = np.empty(p.n)
         failed = gas_step(
             u,
             rho,
@@ -414,7 +431,11 @@ class Subgrid:
             u_new,
             x,
             rate,
+            xe_old,
+            xe_new,
         )
+        if not non_eq and self.cfg.cooling != "off":
+            p.extra[X_E] = xe_new
         if failed:
             raise ConvergenceError(f"the cooling solve failed for {failed} gas particles")
         if non_eq:

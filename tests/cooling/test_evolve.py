@@ -156,3 +156,21 @@ def test_regula_falsi_finds_a_bracketed_root():
     assert 3 <= calls < 30  # Anderson-Bjorck converges superlinearly, not bisection-slow
     assert solve(2.0, 2)[2] == -1  # the iteration bound
     assert solve_failing(1.0)[2] == -1  # the inner solve of g failed
+
+
+def test_warm_start_lands_on_the_cold_start_answer(treecool_z0):
+    """cool_isochoric_warm from a stored x_e (GADGET's Ne) and from scratch: the same root to
+    the solvers' tolerances (|d ln T| <= 1e-12, x_e to 1e-12), whatever the guess."""
+    from hydrotools.cooling.cooling import NO_LOOKUP
+    from hydrotools.cooling.evolve import cool_isochoric_warm
+
+    m = treecool_z0
+    for T0 in (3e3, 2e4, 1e5, 1e6):
+        u0 = float(m.internal_energy(NH, T0))
+        t_cool = float(m.cooling_time(NH, T0))
+        cold = cool_isochoric_warm(u0, RHO, 0.3 * t_cool, -1.0, m.table, m.params, NO_LOOKUP)
+        for guess in (cold[2], 0.5 * cold[2], 1e-6, 1.1):
+            warm = cool_isochoric_warm(u0, RHO, 0.3 * t_cool, guess, m.table, m.params, NO_LOOKUP)
+            assert warm[3] == cold[3] == 0
+            assert warm[0] == pytest.approx(cold[0], rel=1e-10), (T0, guess)
+            assert warm[2] == pytest.approx(cold[2], rel=1e-9), (T0, guess)

@@ -72,3 +72,17 @@ def test_resume_carries_the_species(tmp_path):
     for k in ("x_HI", "x_HII", "x_HeI", "x_HeII", "x_HeIII"):
         np.testing.assert_allclose(resumed.extra[k], full.extra[k], rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(resumed.thermal, full.thermal, rtol=1e-12)
+
+
+def test_equilibrium_box_stores_the_electron_abundance(tmp_path):
+    """Equilibrium chemistry keeps x_e per particle (the next step's warm start) and writes it
+    as GADGET-4's ElectronAbundance."""
+    spec = {**BOX, "t_end": 0.004, "physics": {"cooling": "direct", "cooling_time_step": 0.01}}
+    res = run(build(SPHRunConfig, spec), tmp_path / "eq")
+    (snap,) = glob.glob(str(tmp_path / "eq" / "snapshot_*.hdf5"))
+    g = read_snapshot(snap)["gas"]
+    assert "NeutralHydrogenAbundance" not in g
+    xe = np.asarray(g["ElectronAbundance"])
+    np.testing.assert_array_equal(xe, res.particles.extra["x_e"])
+    y = (1 - 0.76) / (4 * 0.76)
+    assert np.all((xe > 1.15) & (xe <= 1 + 2 * y))  # ~fully ionised at ~9e5 K
