@@ -5,7 +5,7 @@ After each hydro step of length dt (operator split, after the closing kick) ever
 particle is updated at its own density:
 
 * **single-phase gas** cools (or is photo-heated) at fixed density by the backward-Euler
-  step of :func:`hydrotools.cooling.evolve.cool_isochoric_with` (Katz96 rates, the UV
+  step of :func:`hydrotools.cooling.evolve.cool_isochoric_warm` (Katz96 rates, the UV
   background at the run's redshift; the equilibrium solved directly, or Lambda_net and x_e
   interpolated from a ``hydrotools cooling table`` file);
 * **multiphase gas** (SH03, rho > rho_th) takes the quasi-static cold fraction x, star
