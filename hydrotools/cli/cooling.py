@@ -34,8 +34,15 @@ def cooling() -> None:
     multiple=True,
     help="Redshift of the table (repeatable); overrides table.redshifts.",
 )
+@click.option(
+    "--self-shielding",
+    "self_shielding",
+    default=None,
+    help="Self-shielding from the UV background: none or rahmati13 (Rahmati et al. 2013); "
+    "sets gas.self_shielding.",
+)
 @output_options
-def table_cmd(config_path, overrides, uvb, redshifts, output, force):
+def table_cmd(config_path, overrides, uvb, redshifts, self_shielding, output, force):
     """Build an equilibrium cooling table over (redshift, n_H, T) and write it as netCDF."""
     from hydrotools.config import describe
     from hydrotools.cooling import uvb_from_name
@@ -44,6 +51,8 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
     from hydrotools.io import check_not_input, check_output, write_dataset
 
     extra = []
+    if self_shielding is not None:
+        extra.append(f"gas.self_shielding={self_shielding}")
     if uvb is not None:
         extra.append(f"gas.uvb={uvb}")
     if redshifts:
@@ -65,6 +74,7 @@ def table_cmd(config_path, overrides, uvb, redshifts, output, force):
             T,
             cfg.rate_table_step_dex,
             progress=update,
+            self_shielding=cfg.gas.self_shielding,
         )
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
     click.echo(f"wrote {output} ({len(cfg.table.redshifts)} x {nH.size} x {T.size} points)")
@@ -137,13 +147,22 @@ def rate_cmd(config_path, overrides, T, nH, redshift, uvb, as_json):
 @click.option("--redshift", default=None, help="Redshift; sets gas.redshift.")
 @click.option("--uvb", default=None, help=UVB_HELP + " Overrides the config's uvb.")
 @png_option("T(t)", deprecated=("--plot",))
+@click.option(
+    "--non-equilibrium",
+    "non_equilibrium",
+    is_flag=True,
+    help="Evolve the six species out of equilibrium (backward differentiation, sub-cycled) "
+    "and write them, with the equilibrium parcel beside them; --png draws both.",
+)
 @output_options
-def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, png, output, force):
+def evolve_cmd(
+    config_path, overrides, nH, T0, t_end, redshift, uvb, png, non_equilibrium, output, force
+):
     """Cool a parcel at fixed density (implicit backward Euler) and write T(t), u(t)."""
     from hydrotools.config import describe
     from hydrotools.constants import YEAR
     from hydrotools.cooling.config import CoolingConfig
-    from hydrotools.cooling.parcel import evolve_parcel
+    from hydrotools.cooling.parcel import evolve_parcel, non_equilibrium_parcel
     from hydrotools.io import check_not_input, check_output, write_dataset
 
     extra = [
@@ -163,16 +182,21 @@ def evolve_cmd(config_path, overrides, nH, T0, t_end, redshift, uvb, png, output
     check_not_input([output, png], [config_path])
     ev = cfg.evolve
     model = cfg.model()
-    ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
+    if non_equilibrium:
+        ds = non_equilibrium_parcel(
+            model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output
+        )
+    else:
+        ds = evolve_parcel(model, ev.nH, ev.T0, ev.t_end * YEAR, ev.step_fraction, ev.n_output)
     write_dataset(ds, output, parameters=describe(cfg), command=command_line(), force=force)
     click.echo(
         f"wrote {output}: T from {ev.T0:.4g} K to {float(ds['T'][-1]):.4g} K "
         f"in {ev.t_end:.4g} yr ({ds.attrs['steps']} steps)"
     )
     if png is not None:
-        from hydrotools.plotting import plot_parcel
+        from hydrotools.plotting import plot_parcel, plot_parcel_species
 
-        plot_parcel(ds, png)
+        (plot_parcel_species if non_equilibrium else plot_parcel)(ds, png)
         click.echo(f"wrote {png}")
 
 

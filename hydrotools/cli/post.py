@@ -464,6 +464,15 @@ def _cooling_model(snap: Snapshot, uvb: str | None, redshift: float | None, X: f
     return load(CoolingConfig, None, _gas_overrides(snap, (), uvb, redshift, X)).model()
 
 
+SELF_SHIELDING = click.option(
+    "--self-shielding",
+    "self_shielding",
+    default=None,
+    help="Self-shielding from the UV background: none or rahmati13 (Rahmati et al. 2013); "
+    "sets gas.self_shielding.",
+)
+
+
 @post.command("phase")
 @SNAP
 @click.option(
@@ -527,6 +536,7 @@ def phase_cmd(snapshot, units_text, bins, uvb, redshift, X, output, png, force):
 @output_options
 @click.option("--json", "as_json", is_flag=True, help="Print the summary figures as JSON.")
 @INTO_COPY
+@SELF_SHIELDING
 def cooling_cmd(
     snapshot,
     units_text,
@@ -540,6 +550,7 @@ def cooling_cmd(
     force,
     as_json,
     into_copy,
+    self_shielding,
 ):
     """Katz96 equilibrium abundances, net cooling rate and cooling time of every gas particle.
 
@@ -566,7 +577,8 @@ def cooling_cmd(
         check_output(into_copy, force)
     snap = _open(snapshot, units_text)
     check_not_input([output, into_copy], [*snap.meta.files, table_path])
-    cfg = load(CoolingConfig, config_path, _gas_overrides(snap, overrides, uvb, redshift, X))
+    shielding = [*overrides, *([f"gas.self_shielding={self_shielding}"] if self_shielding else [])]
+    cfg = load(CoolingConfig, config_path, _gas_overrides(snap, shielding, uvb, redshift, X))
     model = cfg.model()
     table = None
     if table_path is not None:

@@ -5,7 +5,7 @@ After each hydro step of length dt (operator split, after the closing kick) ever
 particle is updated at its own density:
 
 * **single-phase gas** cools (or is photo-heated) at fixed density by the backward-Euler
-  step of :func:`hydrotools.cooling.evolve.cool_isochoric_with` (Katz96 rates, the UV
+  step of :func:`hydrotools.cooling.evolve.cool_isochoric_warm` (Katz96 rates, the UV
   background at the run's redshift; the equilibrium solved directly, or Lambda_net and x_e
   interpolated from a ``hydrotools cooling table`` file);
 * **multiphase gas** (SH03, rho > rho_th) takes the quasi-static cold fraction x, star
@@ -36,6 +36,14 @@ particle is updated at its own density:
   falls below ``wind_recouple_density``
   rho_th (GADGET's free-travel length and density factor).
 
+With ``chemistry: non_equilibrium`` single-phase gas carries the five ion fractions
+x_HI ... x_HeIII (n_X / n_H) in :attr:`Particles.extra` (initialised at the first step from
+the equilibrium at the particle's u) and cools with
+:func:`hydrotools.cooling.chemistry.evolve_chemistry` (backward differentiation sub-cycled on
+0.1 of the chemistry and cooling times, Grackle's factor); snapshots hold them under GADGET-4's
+``NeutralHydrogenAbundance`` and ``ElectronAbundance`` and the names of
+:data:`SPECIES_FIELDS` for the rest. Multiphase (SH03) particles keep their species unchanged.
+
 Inside, the microphysics is cgs; the particles are in the run's
 :class:`~hydrotools.units.UnitSystem`, converted here and nowhere else.
 """
@@ -51,9 +59,15 @@ import numba
 import numpy as np
 
 from hydrotools.constants import GAMMA, KPC, M_PROTON
-from hydrotools.cooling.cooling import NO_LOOKUP, net_cooling_state, temperature_from_u_with
+from hydrotools.cooling.chemistry import STEP_FACTOR, evolve_chemistry_grid
+from hydrotools.cooling.cooling import (
+    NO_LOOKUP,
+    U_PER_T,
+    net_cooling_state,
+    temperature_from_u_with,
+)
 from hydrotools.cooling.equilibrium import P_X
-from hydrotools.cooling.evolve import cool_isochoric_with, cooling_time
+from hydrotools.cooling.evolve import cool_isochoric_warm, cooling_time
 from hydrotools.cooling.tables import CoolingTableLookup
 from hydrotools.errors import ConvergenceError, InputError
 from hydrotools.io.datasets import open_dataset
@@ -80,10 +94,24 @@ _JIT = {"cache": True, "nogil": True}
 #: fraction (absent before the first step)
 SFR = "sfr"
 X_COLD = "x_cold"
+#: non-equilibrium chemistry: the ion fractions in :attr:`Particles.extra` and their snapshot
+#: names (GADGET-4's for H0 and e; x_e is the ions' charge, written, not stored)
+SPECIES_FIELDS = {
+    "x_HI": "NeutralHydrogenAbundance",
+    "x_HII": "IonizedHydrogenAbundance",
+    "x_HeI": "NeutralHeliumAbundance",
+    "x_HeII": "HeliumIIAbundance",
+    "x_HeIII": "HeliumIIIAbundance",
+}
+ELECTRON_FIELD = "ElectronAbundance"
+#: equilibrium chemistry: n_e / n_H of each particle's last cooling step (its warm start)
+X_E = "x_e"
 
 
 @numba.njit(parallel=True, **_JIT)
-def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u, out_x, out_rate):
+def gas_step(
+    u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u, out_x, out_rate, xe, out_xe
+):
     """Specific energies after a step of every gas particle (SH03 relaxation or cooling).
 
     Parameters
@@ -101,6 +129,10 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
     out_u, out_x, out_rate : numpy.ndarray, shape (N,)
         New specific energy, cold fraction x and star formation rate per unit mass
         (1 - beta) x / t* [s^-1] (zero for single-phase gas).
+    xe, out_xe : numpy.ndarray, shape (N,)
+        The electron abundance n_e / n_H of each particle's previous step, which warm-starts
+        T(u) and the x_e iteration (<= 0: from scratch; GADGET keeps ``Ne`` for this), and
+        the new one (-1 where not cooled: multiphase gas).
 
     Returns
     -------
@@ -113,6 +145,7 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
         out_x[i] = 0.0
         out_rate[i] = 0.0
         out_u[i] = u[i]
+        out_xe[i] = xe[i]
         if not active[i]:
             continue
         if sh03 and rho[i] > s[S_RHOTH]:
@@ -122,9 +155,13 @@ def gas_step(u, rho, dt, active, cooling, sh03, s, table, params, lookup, out_u,
             out_x[i] = x
             out_rate[i] = sfr_per_mass(x, t_star, s[S_BETA])
             out_u[i] = relaxed_energy(u[i], dt, x, u_eff, t_star, A, s[S_BETA])
+            out_xe[i] = -1.0
         elif cooling:
-            u_new, _, st = cool_isochoric_with(u[i], rho[i], dt, table, params, lookup)
+            u_new, _, xe_new, st = cool_isochoric_warm(
+                u[i], rho[i], dt, xe[i], table, params, lookup
+            )
             out_u[i] = u_new
+            out_xe[i] = xe_new
             if st < 0:
                 failed[i] = 1
     return failed.sum()
@@ -137,6 +174,25 @@ def equilibrium_state(physics: PhysicsConfig, nH: float, T: float) -> tuple[floa
     gas = physics.gas
     rho = nH * M_PROTON / gas.hydrogen_fraction
     return rho, float(gas.cooling().internal_energy(nH, T))
+
+
+def species_snapshot_fields(p: Particles) -> dict[str, np.ndarray]:
+    """The species of non-equilibrium chemistry as snapshot fields (n_X / n_H, GADGET-4's
+    ``ElectronAbundance`` among them); empty when the run carries none."""
+    if "x_HI" not in p.extra:
+        return {ELECTRON_FIELD: p.extra[X_E]} if X_E in p.extra else {}
+    out = {SPECIES_FIELDS[k]: p.extra[k] for k in SPECIES_FIELDS}
+    out[ELECTRON_FIELD] = p.extra["x_HII"] + p.extra["x_HeII"] + 2.0 * p.extra["x_HeIII"]
+    return out
+
+
+def species_from_snapshot(p: Particles, gas: dict) -> None:
+    """Read the species back for a restart (nothing when the snapshot has none)."""
+    if SPECIES_FIELDS["x_HI"] in gas:
+        for k, name in SPECIES_FIELDS.items():
+            p.extra[k] = np.array(gas[name], dtype=float)
+    elif ELECTRON_FIELD in gas:  # equilibrium chemistry: the warm start of the next step
+        p.extra[X_E] = np.array(gas[ELECTRON_FIELD], dtype=float)
 
 
 @numba.njit(parallel=True, **_JIT)
@@ -271,8 +327,8 @@ class Subgrid:
         p.c = scheme.sound_speed(p.P, p.rho, prm)
 
     def temperatures(self, p: Particles, prm: SPHParams) -> np.ndarray:
-        """Temperature [K] of every gas particle (equilibrium mu; the effective temperature
-        of multiphase gas)."""
+        """Temperature [K] of every gas particle (equilibrium mu, or the mu of its own species
+        with non-equilibrium chemistry; the effective temperature of multiphase gas)."""
         T, _ = self._T_tcool(p, prm)
         return T
 
@@ -281,6 +337,16 @@ class Subgrid:
         T = np.empty(p.n)
         t_cool = np.empty(p.n)
         cooling_times(u, rho, self.cooling.table, self.cooling.params, self.lookup, T, t_cool)
+        if "x_HI" in p.extra:  # non-equilibrium: T and Lambda_net of the particle's species
+            m = self.cooling
+            y = m.y
+            xe = p.extra["x_HII"] + p.extra["x_HeII"] + 2.0 * p.extra["x_HeIII"]
+            T = (1.0 + 4.0 * y) / (1.0 + y + xe) * u / U_PER_T
+            T_lo, T_hi = m.T_range
+            T = np.clip(T, T_lo, T_hi)
+            nH = m.hydrogen_fraction * rho / M_PROTON
+            net = m.net_cooling_species(nH, T, {k: p.extra[k] for k in SPECIES_FIELDS})
+            t_cool = cooling_time(u, rho, net)
         return T, t_cool
 
     def time_step(self, p: Particles, prm: SPHParams) -> float:
@@ -339,12 +405,15 @@ class Subgrid:
         if self.cfg.cooling == "table":
             rep.off_table = self._check_table_range(rho, active)
         u_new, x, rate = np.empty(p.n), np.empty(p.n), np.empty(p.n)
+        non_eq = self.cfg.chemistry == "non_equilibrium"
+        xe_old = p.extra.get(X_E, np.full(p.n, -1.0))
+        xe_new = np.empty(p.n)
         failed = gas_step(
             u,
             rho,
             dt_s,
             active,
-            self.cfg.cooling != "off",
+            self.cfg.cooling != "off" and not non_eq,
             self.sh03 is not None,
             self.s,
             self.cooling.table,
@@ -353,9 +422,16 @@ class Subgrid:
             u_new,
             x,
             rate,
+            xe_old,
+            xe_new,
         )
+        if not non_eq and self.cfg.cooling != "off":
+            p.extra[X_E] = xe_new
         if failed:
             raise ConvergenceError(f"the cooling solve failed for {failed} gas particles")
+        if non_eq:
+            single = active if self.sh03 is None else active & (rho <= self.s[S_RHOTH])
+            u_new[single] = self._chemistry_step(p, rho, u, dt_s, single)
         if self.katz96 is not None:
             rate = self._katz96_rate(p, prm, rho, u, active)
         rep.radiated_energy = float(np.sum(p.mass * (u - u_new))) / self.units.specific_energy
@@ -366,6 +442,46 @@ class Subgrid:
         if self.cfg.star_formation != "none":
             next_id = self._form_stars(p, stars, prm, rate * dt_s, rep, next_id)
         return rep, next_id
+
+    def _chemistry_step(self, p, rho, u, dt_s, sel) -> np.ndarray:
+        """Non-equilibrium species and u of the particles ``sel`` after ``dt_s`` [s]; the
+        species start from the equilibrium at the particles' u the first time."""
+        m = self.cooling
+        if "x_HI" not in p.extra:
+            nH = m.hydrogen_fraction * rho / M_PROTON
+            eq = m.equilibrium(nH, m.temperature(nH, u))
+            for k in SPECIES_FIELDS:
+                p.extra[k] = eq[k].copy()
+        k = np.nonzero(sel)[0]
+        x = np.ascontiguousarray(np.stack([p.extra[s][k] for s in SPECIES_FIELDS], axis=1))
+        nH = m.hydrogen_fraction * rho[k] / M_PROTON
+        n = k.size
+        u_out, T_out, x_out = np.empty(n), np.empty(n), np.empty((n, 6))
+        n_sub, status = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        evolve_chemistry_grid(
+            nH,
+            rho[k],
+            u[k],
+            x,
+            np.full(n, dt_s),
+            False,
+            STEP_FACTOR,
+            1_000_000,
+            m.table,
+            m.params,
+            u_out,
+            T_out,
+            x_out,
+            n_sub,
+            status,
+        )
+        if np.any(status < 0):
+            raise ConvergenceError(
+                f"the chemistry step failed for {int(np.sum(status < 0))} gas particles"
+            )
+        for j, s in enumerate(SPECIES_FIELDS):
+            p.extra[s][k] = x_out[:, j]
+        return u_out
 
     def _katz96_rate(self, p, prm, rho, u, active) -> np.ndarray:
         """c_* / t_g [s^-1] of the gas that meets Katz96's criteria (zero elsewhere)."""

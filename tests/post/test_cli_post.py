@@ -280,7 +280,7 @@ def test_post_cooling_and_post_sfr_are_configured_alike():
 
     common = {"--config", "--set", "--uvb", "--redshift", "--hydrogen-fraction", "--output"}
     common |= {"--force", "--json", "--into-copy", "--units", "snapshot", "--threads"}
-    assert opts(cooling_cmd) - {"--table"} == common
+    assert opts(cooling_cmd) - {"--table", "--self-shielding"} == common
     assert opts(sfr_cmd) - {"--snapshot-parameters"} == common
 
 
@@ -348,3 +348,20 @@ def test_titles_of_a_cosmological_snapshot_give_a_and_z(cosmo_path):
     from hydrotools.units import time_label
 
     assert time_label(open_snapshot(cosmo_path).particles(0).attrs) == "a = 0.4989, z = 1.004"
+
+
+def test_cooling_with_self_shielding(gadget4_path, tmp_path):
+    """Rahmati et al. (2013) shielding raises x_HI of the dense gas; without a UVB: exit 2."""
+    args = ["post", "cooling", gadget4_path, "--uvb", "treecool"]
+    assert run(*args, "-o", tmp_path / "a.nc").exit_code == 0
+    r = run(*args, "--self-shielding", "rahmati13", "-o", tmp_path / "b.nc")
+    assert r.exit_code == 0, r.output
+    a, b = open_dataset(tmp_path / "a.nc"), open_dataset(tmp_path / "b.nc")
+    assert np.all(b["x_HI"].values >= a["x_HI"].values * (1 - 1e-12))
+    # this box is hot (~4e4 K, collisionally ionised): shielding moves x_HI only slightly
+    assert np.all(b["x_HI"].values > (1 + 1e-6) * a["x_HI"].values)
+    r = run(
+        "post", "cooling", gadget4_path, "--self-shielding", "rahmati13", "-o", tmp_path / "c.nc"
+    )
+    assert r.exit_code == 2 and "self_shielding" in r.output
+    assert not (tmp_path / "c.nc").exists()
