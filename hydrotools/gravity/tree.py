@@ -18,13 +18,18 @@ node's particles are one contiguous slice ``[start, end)`` of the sorted arrays:
   ``T = sum m d^2`` (Hernquist & Katz 1989, eq. 2.4-2.6), from the particles in a leaf and by
   the parallel-axis theorem from the children above; the node's cube (centre, side l) and the
   largest softening support inside, ``h_max``.
-* **Walk** (:func:`_walk`): each target starts at the root. A node is *accepted* — its
-  multipole used — unless one of these opens it:
+* **Walk** (:func:`_walk`), grouped (Barnes 1990, as GADGET-4 and pytreegrav do): the targets
+  are split into groups, the largest nodes holding at most ``GROUP_SIZE`` particles; each
+  group walks the tree once from the root, against the box bounding its targets, and lists
+  the nodes it accepts and the leaves it opens; then each target sums those lists (contiguous
+  columns, vector loops). A node is *accepted* — its multipole used — unless one of these
+  opens it, each tested for the nearest point of the group's box, so that it holds for every
+  target in it (a single-target group is the classic per-particle walk):
 
   - geometric criterion (Barnes & Hut; Springel 2005, eq. 18 with theta = ErrTolTheta):
     ``l / r > theta``, r the distance to the centre of mass;
   - or relative criterion (Springel 2005, eq. 19, ErrTolForceAcc alpha): ``G M l^2 / r^4 >
-    alpha |a_old|``, with the target's acceleration of the previous step;
+    alpha |a_old|``, with the smallest previous-step acceleration in the group;
   - GADGET's box check: the target lies within ``0.6 l`` of the node's centre on every axis (a
     multipole expansion about a point inside, or at the edge of, the node does not converge);
   - softening: the target is closer to the node's cube than ``max(h_i, h_max)``. An accepted
@@ -39,8 +44,11 @@ node's particles are one contiguous slice ``[start, end)`` of the sorted arrays:
 
 * **Periodic short range** (:func:`short_range`, for TreePM, Springel 2005, section 3.1): every
   node and particle is taken at its nearest image, a node whose cube lies farther than
-  ``r_cut = RCUT r_s`` is skipped, so is a particle beyond ``r_cut``, and pair terms carry the
-  erfc factors of :func:`hydrotools.gravity.kernel.short_range`. Two changes to the opening
+  ``r_cut = RCUT r_s`` from the group's box is skipped, and pair terms carry the erfc factors
+  of :func:`hydrotools.gravity.kernel.short_range`. The pairs of a leaf that is listed are
+  all summed, even those a little beyond r_cut: the cut is at r_cut or beyond for every
+  target, never a sharp cut through a leaf (a sharp per-pair cut doubled the 50th percentile
+  error of TreePM's short-range part at RCUT 4.5 on a 32^3 random set). Two changes to the opening
   test: the geometric criterion compares l with the distance from the target to the node's
   nearest point, not to its centre of mass (the truncated kernel varies on the scale r_s, so
   the expansion converges more slowly than Newton's: at theta = 0.5 this cuts the 99th
@@ -56,9 +64,9 @@ node's particles are one contiguous slice ``[start, end)`` of the sorted arrays:
   approximation is, as in the open walk, the neglect of octupole and higher terms. For Newton's
   g = 1/r these reduce to the open walk's formulae.
 
-Targets are walked in the tree's (Morton) order, in a ``prange`` over blocks of targets, each
-target writing only its own row: the sums of a target do not depend on the thread count, so the
-result is bit-for-bit the same on any number of threads.
+The groups are walked in a ``prange``, each target writing only its own row: the sums of a
+target do not depend on the thread count, so the result is bit-for-bit the same on any number
+of threads.
 """
 
 from __future__ import annotations
@@ -73,10 +81,17 @@ from hydrotools.gravity.kernel import short_range as _pair_short_range
 from hydrotools.gravity.kernel import softened
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
+# the walk may also reassociate its sums (vectorised loops); still the same bits on any number
+# of threads, as every target's sums run in one fixed order
+_FAST = {"contract", "arcp", "nsz", "reassoc"}
 
-#: particles per leaf: the walk sums a leaf's particles directly (cheap, contiguous) instead of
-#: testing more nodes; 8 measured fastest at theta = 0.5 (benchmarks/bench_gravity.py)
+#: most particles in a leaf (the octree's cells then hold ~3-8): with GROUP_SIZE, the
+#: fastest of 8, 16, 32 x 32-256 measured at theta = 0.5 on 1e5 uniform and clustered sets
 LEAF_SIZE = 8
+
+#: most particles in a group of targets that share one walk (Barnes 1990): the largest
+#: nodes holding at most this many
+GROUP_SIZE = 256
 
 #: GADGET's box check: a node is opened when the target is within this many sides of its centre
 BOX_FACTOR = 0.6
@@ -378,7 +393,176 @@ def _erfc_derivatives(r: float, r_s: float) -> tuple[float, float, float, float]
     return e * inv_r, d1, d2, d3
 
 
-@numba.njit(parallel=True, **_JIT)
+@numba.njit(**_JIT)
+def _group_nodes(itab: np.ndarray, group_size: int) -> np.ndarray:
+    """The largest nodes holding at most ``group_size`` particles (leaves if none), in order."""
+    nn = itab.shape[0]
+    out = np.empty(nn, dtype=np.int64)
+    k = 0
+    n = 0
+    while n < nn:
+        if itab[n, _LEAF] or itab[n, _END] - itab[n, _START] <= group_size:
+            out[k] = n
+            k += 1
+            n = itab[n, _NEXT]
+        else:
+            n += 1
+    return out[:k].copy()
+
+
+@numba.njit(inline="always", **_JIT)
+def _wrap(d: float, box: float, half: float) -> float:
+    if d > half:
+        return d - box
+    if d < -half:
+        return d + box
+    return d
+
+
+@numba.njit(**_JIT)
+def _push(a: np.ndarray, n: int, v: int) -> np.ndarray:
+    if n == a.shape[0]:
+        a = _grow(a, 2 * n)
+    a[n] = v
+    return a
+
+
+@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
+def _nodes_newton(xi, yi, zi, sx, sy, sz, mm, q):
+    """Monopole + quadrupole of the listed nodes at (xi, yi, zi): a / G and phi / G."""
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    phi = 0.0
+    for b in range(sx.shape[0]):
+        dx = xi - sx[b]
+        dy = yi - sy[b]
+        dz = zi - sz[b]
+        r2 = dx * dx + dy * dy + dz * dz
+        qrx = q[0, b] * dx + q[3, b] * dy + q[4, b] * dz
+        qry = q[3, b] * dx + q[1, b] * dy + q[5, b] * dz
+        qrz = q[4, b] * dx + q[5, b] * dy + q[2, b] * dz
+        rqr = dx * qrx + dy * qry + dz * qrz
+        inv_r2 = 1.0 / r2
+        inv_r = math.sqrt(inv_r2)
+        inv_r3 = inv_r * inv_r2
+        inv_r5 = inv_r3 * inv_r2
+        c = -mm[b] * inv_r3 - 2.5 * rqr * inv_r5 * inv_r2
+        ax += c * dx + qrx * inv_r5
+        ay += c * dy + qry * inv_r5
+        az += c * dz + qrz * inv_r5
+        phi -= mm[b] * inv_r + 0.5 * rqr * inv_r5
+    return ax, ay, az, phi
+
+
+@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
+def _nodes_short(xi, yi, zi, sx, sy, sz, mm, q, tt, box, r_s):
+    """The same for the truncated kernel erfc(r / 2 r_s) / r, nearest images."""
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    phi = 0.0
+    for b in range(sx.shape[0]):
+        dx = xi - sx[b]
+        dy = yi - sy[b]
+        dz = zi - sz[b]
+        dx -= box * np.rint(dx / box)
+        dy -= box * np.rint(dy / box)
+        dz -= box * np.rint(dz / box)
+        r2 = dx * dx + dy * dy + dz * dz
+        qrx = q[0, b] * dx + q[3, b] * dy + q[4, b] * dz
+        qry = q[3, b] * dx + q[1, b] * dy + q[5, b] * dz
+        qrz = q[4, b] * dx + q[5, b] * dy + q[2, b] * dz
+        rqr = dx * qrx + dy * qry + dz * qrz
+        g, d1, d2, d3 = _erfc_derivatives(math.sqrt(r2), r_s)
+        t = tt[b]
+        # S = (Q + T 1) / 3: S r, r.S.r and tr S = T
+        rsr = (rqr + t * r2) / 3.0
+        c = mm[b] * d1 + 0.5 * d2 * t + 0.5 * d3 * rsr
+        c2 = d2 / 3.0
+        ax += c * dx + c2 * (qrx + t * dx)
+        ay += c * dy + c2 * (qry + t * dy)
+        az += c * dz + c2 * (qrz + t * dz)
+        phi -= mm[b] * g + 0.5 * (d1 * t + d2 * rsr)
+    return ax, ay, az, phi
+
+
+@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
+def _pairs_newton(xi, yi, zi, px, py, pz, pm):
+    """Newtonian pair terms of the listed particles at (xi, yi, zi) (none closer than h)."""
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    phi = 0.0
+    for j in range(px.shape[0]):
+        dx = xi - px[j]
+        dy = yi - py[j]
+        dz = zi - pz[j]
+        inv_r2 = 1.0 / (dx * dx + dy * dy + dz * dz)
+        inv_r = math.sqrt(inv_r2)
+        mr = pm[j] * inv_r
+        mr3 = mr * inv_r2
+        ax -= mr3 * dx
+        ay -= mr3 * dy
+        az -= mr3 * dz
+        phi -= mr
+    return ax, ay, az, phi
+
+
+@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
+def _pairs_softened(xi, yi, zi, hi, i, px, py, pz, pm, ph, pj):
+    """Softened pair terms of the listed particles (slots pj) at target slot i.
+
+    One vector pass with Newton's 1/r at max(r, h) (finite for the target itself), then a
+    scalar pass that swaps in the spline for the few pairs closer than h and drops i itself.
+    """
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    phi = 0.0
+    n_soft = 0
+    for j in range(px.shape[0]):
+        dx = xi - px[j]
+        dy = yi - py[j]
+        dz = zi - pz[j]
+        r2 = dx * dx + dy * dy + dz * dz
+        hh = max(hi, ph[j])
+        hh2 = hh * hh
+        n_soft += r2 < hh2
+        inv_r2 = 1.0 / max(r2, hh2)
+        inv_r = math.sqrt(inv_r2)
+        mr = pm[j] * inv_r
+        mr3 = mr * inv_r2
+        ax -= mr3 * dx
+        ay -= mr3 * dy
+        az -= mr3 * dz
+        phi -= mr
+    if n_soft:
+        for j in range(px.shape[0]):
+            dx = xi - px[j]
+            dy = yi - py[j]
+            dz = zi - pz[j]
+            r2 = dx * dx + dy * dy + dz * dz
+            hh = max(hi, ph[j])
+            if r2 >= hh * hh:
+                continue
+            mr = pm[j] / hh
+            mr3 = mr / (hh * hh)
+            ax += mr3 * dx
+            ay += mr3 * dy
+            az += mr3 * dz
+            phi += mr
+            if pj[j] == i:
+                continue
+            f, w = softened(r2, hh)
+            ax -= pm[j] * f * dx
+            ay -= pm[j] * f * dy
+            az -= pm[j] * f * dz
+            phi -= pm[j] * w
+    return ax, ay, az, phi
+
+
+@numba.njit(parallel=True, cache=True, nogil=True, fastmath=_FAST)
 def _walk(
     x,
     m,
@@ -386,6 +570,8 @@ def _walk(
     itab,
     node,
     slots,
+    g_lo,
+    g_hi,
     theta2,
     alpha,
     a_old,
@@ -395,154 +581,198 @@ def _walk(
     acc,
     pot,
 ):
-    """Walk the tree for the particles in sorted ``slots``; rows k of acc/pot for slots[k].
+    """Walk the tree once per group of targets, then sum the lists for each target in it.
 
-    ``alpha > 0`` selects the relative criterion with ``a_old[k]`` (|a| over G of slots[k]'s
-    particle), else the geometric one with ``theta2 = theta^2``. ``box > 0``: periodic short
-    range with split ``r_s`` and cut-off ``r_cut``.
+    Group g holds the targets ``slots[g_lo[g]:g_hi[g]]`` (sorted slots); rows k of acc/pot
+    are for slots[k]. ``alpha > 0`` selects the relative criterion with ``a_old[k]`` (|a|
+    over G of slots[k]'s particle), else the geometric one with ``theta2 = theta^2``.
+    ``box > 0``: periodic short range with split ``r_s`` and cut-off ``r_cut``.
     """
-    nt = slots.shape[0]
     nn = itab.shape[0]
     periodic = box > 0.0
     half = 0.5 * box
     r_cut2 = r_cut * r_cut
     relative = alpha > 0.0
-    big = half - r_cut
-    block = 64
-    nblocks = (nt + block - 1) // block
-    for b in numba.prange(nblocks):
-        for k in range(b * block, min(nt, (b + 1) * block)):
+    for g in numba.prange(g_lo.shape[0]):
+        lo = g_lo[g]
+        hi = g_hi[g]
+        # the group's box (centre c, half-widths w), its largest softening, smallest |a_old|
+        x0, y0, z0 = np.inf, np.inf, np.inf
+        x1, y1, z1 = -np.inf, -np.inf, -np.inf
+        hg = 0.0
+        a_min = np.inf
+        for k in range(lo, hi):
+            i = slots[k]
+            x0 = min(x0, x[i, 0])
+            y0 = min(y0, x[i, 1])
+            z0 = min(z0, x[i, 2])
+            x1 = max(x1, x[i, 0])
+            y1 = max(y1, x[i, 1])
+            z1 = max(z1, x[i, 2])
+            hg = max(hg, h[i])
+            a_min = min(a_min, a_old[k])
+        cx, cy, cz = 0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1)
+        wx, wy, wz = 0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * (z1 - z0)
+        limit = alpha * a_min
+        big = half - r_cut - 2.0 * max(wx, wy, wz)
+        # interaction lists: accepted nodes; leaves of Newtonian pairs only; other leaves
+        nodes = np.empty(256, dtype=np.int64)
+        far = np.empty(64, dtype=np.int64)
+        near = np.empty(64, dtype=np.int64)
+        n_nodes = 0
+        n_far = 0
+        n_near = 0
+        n = 0
+        while n < nn:
+            side = node[n, _L]
+            ex = node[n, _CX] - cx
+            ey = node[n, _CY] - cy
+            ez = node[n, _CZ] - cz
+            if periodic:
+                ex = _wrap(ex, box, half)
+                ey = _wrap(ey, box, half)
+                ez = _wrap(ez, box, half)
+            # per-axis gaps between the group's box and the node's cube
+            ex = abs(ex) - wx
+            ey = abs(ey) - wy
+            ez = abs(ez) - wz
+            gx = max(ex - 0.5 * side, 0.0)
+            gy = max(ey - 0.5 * side, 0.0)
+            gz = max(ez - 0.5 * side, 0.0)
+            gap2 = gx * gx + gy * gy + gz * gz
+            if periodic and gap2 > r_cut2:
+                n = itab[n, _NEXT]  # wholly beyond the short-range cut-off
+                continue
+            # the least distance from the group's box to the node's centre of mass
+            dx = node[n, _SX] - cx
+            dy = node[n, _SY] - cy
+            dz = node[n, _SZ] - cz
+            if periodic:
+                dx = _wrap(dx, box, half)
+                dy = _wrap(dy, box, half)
+                dz = _wrap(dz, box, half)
+            dx = max(abs(dx) - wx, 0.0)
+            dy = max(abs(dy) - wy, 0.0)
+            dz = max(abs(dz) - wz, 0.0)
+            r2 = dx * dx + dy * dy + dz * dz
+            if relative:
+                opened = node[n, _M] * side * side > limit * r2 * r2
+            elif periodic:
+                opened = side * side > theta2 * gap2
+            else:
+                opened = side * side > theta2 * r2
+            if not opened:
+                lim = BOX_FACTOR * side
+                opened = ex < lim and ey < lim and ez < lim
+            hh = max(hg, node[n, _HMAX])
+            soft = gap2 < hh * hh
+            opened = opened or soft or (periodic and side > big)
+            if not opened:
+                nodes = _push(nodes, n_nodes, n)
+                n_nodes += 1
+                n = itab[n, _NEXT]
+            elif itab[n, _LEAF]:
+                if soft or periodic:
+                    near = _push(near, n_near, n)
+                    n_near += 1
+                else:
+                    far = _push(far, n_far, n)
+                    n_far += 1
+                n = itab[n, _NEXT]
+            else:
+                n += 1  # opened: descend to the first child
+        # the lists as contiguous columns, so that the sums below run as vector loops
+        ns = n_nodes
+        nsx = np.empty(ns)
+        nsy = np.empty(ns)
+        nsz = np.empty(ns)
+        nm = np.empty(ns)
+        nq = np.empty((6, ns))
+        nt = np.empty(ns)
+        for q in range(ns):
+            b = nodes[q]
+            nsx[q] = node[b, _SX]
+            nsy[q] = node[b, _SY]
+            nsz[q] = node[b, _SZ]
+            nm[q] = node[b, _M]
+            for c in range(6):
+                nq[c, q] = node[b, _QXX + c]
+            nt[q] = node[b, _T]
+        nf = 0
+        for q in range(n_far):
+            nf += itab[far[q], _END] - itab[far[q], _START]
+        fx = np.empty(nf)
+        fy = np.empty(nf)
+        fz = np.empty(nf)
+        fm = np.empty(nf)
+        c = 0
+        for q in range(n_far):
+            for j in range(itab[far[q], _START], itab[far[q], _END]):
+                fx[c] = x[j, 0]
+                fy[c] = x[j, 1]
+                fz[c] = x[j, 2]
+                fm[c] = m[j]
+                c += 1
+        nu = 0
+        for q in range(n_near):
+            nu += itab[near[q], _END] - itab[near[q], _START]
+        ux = np.empty(nu)
+        uy = np.empty(nu)
+        uz = np.empty(nu)
+        um = np.empty(nu)
+        uh = np.empty(nu)
+        uj = np.empty(nu, dtype=np.int64)
+        if not periodic:
+            c = 0
+            for q in range(n_near):
+                for j in range(itab[near[q], _START], itab[near[q], _END]):
+                    ux[c] = x[j, 0]
+                    uy[c] = x[j, 1]
+                    uz[c] = x[j, 2]
+                    um[c] = m[j]
+                    uh[c] = h[j]
+                    uj[c] = j
+                    c += 1
+        for k in range(lo, hi):
             i = slots[k]
             xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
-            hi = h[i]
-            limit = alpha * a_old[k] if relative else 0.0
-            ax = 0.0
-            ay = 0.0
-            az = 0.0
-            phi = 0.0
-            n = 0
-            while n < nn:
-                row = node[n]
-                side = row[_L]
-                # distance from the target to the node's cube, per axis (nearest image)
-                ex = xi - row[_CX]
-                ey = yi - row[_CY]
-                ez = zi - row[_CZ]
-                if periodic:
-                    if ex > half:
-                        ex -= box
-                    elif ex < -half:
-                        ex += box
-                    if ey > half:
-                        ey -= box
-                    elif ey < -half:
-                        ey += box
-                    if ez > half:
-                        ez -= box
-                    elif ez < -half:
-                        ez += box
-                ex = abs(ex)
-                ey = abs(ey)
-                ez = abs(ez)
-                if periodic:
-                    gx = max(ex - 0.5 * side, 0.0)
-                    gy = max(ey - 0.5 * side, 0.0)
-                    gz = max(ez - 0.5 * side, 0.0)
-                    if gx * gx + gy * gy + gz * gz > r_cut2:
-                        n = itab[n, _NEXT]  # wholly beyond the short-range cut-off
-                        continue
-                dx = xi - row[_SX]
-                dy = yi - row[_SY]
-                dz = zi - row[_SZ]
-                if periodic:
-                    dx -= box * np.rint(dx / box)
-                    dy -= box * np.rint(dy / box)
-                    dz -= box * np.rint(dz / box)
-                r2 = dx * dx + dy * dy + dz * dz
-                mn = row[_M]
-                if relative:
-                    opened = mn * side * side > limit * r2 * r2
-                elif periodic:
-                    # the truncated kernel varies on the scale r_s, so its expansion about the
-                    # centre of mass converges more slowly than Newton's: theta is measured
-                    # against the distance to the node's nearest point instead
-                    gx = max(ex - 0.5 * side, 0.0)
-                    gy = max(ey - 0.5 * side, 0.0)
-                    gz = max(ez - 0.5 * side, 0.0)
-                    opened = side * side > theta2 * (gx * gx + gy * gy + gz * gz)
-                else:
-                    opened = side * side > theta2 * r2
-                if periodic and side > big:
-                    opened = True  # its particles' nearest images need not be the COM's
-                if not opened:
-                    lim = BOX_FACTOR * side
-                    opened = ex < lim and ey < lim and ez < lim
-                if not opened:
-                    hh = max(hi, row[_HMAX])
-                    gx = max(ex - 0.5 * side, 0.0)
-                    gy = max(ey - 0.5 * side, 0.0)
-                    gz = max(ez - 0.5 * side, 0.0)
-                    opened = gx * gx + gy * gy + gz * gz < hh * hh
-                if not opened:
-                    # accepted: monopole + quadrupole about the centre of mass
-                    qxx, qyy, qzz = row[_QXX], row[_QYY], row[_QZZ]
-                    qxy, qxz, qyz = row[_QXY], row[_QXZ], row[_QYZ]
-                    qrx = qxx * dx + qxy * dy + qxz * dz
-                    qry = qxy * dx + qyy * dy + qyz * dz
-                    qrz = qxz * dx + qyz * dy + qzz * dz
-                    rqr = dx * qrx + dy * qry + dz * qrz
-                    if periodic:
-                        r = math.sqrt(r2)
-                        g, d1, d2, d3 = _erfc_derivatives(r, r_s)
-                        t = row[_T]
-                        # S = (Q + T 1) / 3: S r, r.S.r and tr S = T
-                        srx = (qrx + t * dx) / 3.0
-                        sry = (qry + t * dy) / 3.0
-                        srz = (qrz + t * dz) / 3.0
-                        rsr = (rqr + t * r2) / 3.0
-                        c = mn * d1 + 0.5 * d2 * t + 0.5 * d3 * rsr
-                        ax += c * dx + d2 * srx
-                        ay += c * dy + d2 * sry
-                        az += c * dz + d2 * srz
-                        phi -= mn * g + 0.5 * (d1 * t + d2 * rsr)
-                    else:
-                        inv_r2 = 1.0 / r2
-                        inv_r = math.sqrt(inv_r2)
-                        inv_r3 = inv_r * inv_r2
-                        inv_r5 = inv_r3 * inv_r2
-                        c = -mn * inv_r3 - 2.5 * rqr * inv_r5 * inv_r2
-                        ax += c * dx + qrx * inv_r5
-                        ay += c * dy + qry * inv_r5
-                        az += c * dz + qrz * inv_r5
-                        phi -= mn * inv_r + 0.5 * rqr * inv_r5
-                    n = itab[n, _NEXT]
-                elif itab[n, _LEAF]:
-                    for j in range(itab[n, _START], itab[n, _END]):
+            if periodic:
+                ax, ay, az, phi = _nodes_short(xi, yi, zi, nsx, nsy, nsz, nm, nq, nt, box, r_s)
+            else:
+                ax, ay, az, phi = _nodes_newton(xi, yi, zi, nsx, nsy, nsz, nm, nq)
+                bx, by, bz, bphi = _pairs_newton(xi, yi, zi, fx, fy, fz, fm)
+                ax += bx
+                ay += by
+                az += bz
+                phi += bphi
+            hi_ = h[i]
+            if periodic:
+                # the other leaves: softened pairs, the short range's factors and cut
+                for q in range(n_near):
+                    leaf = near[q]
+                    for j in range(itab[leaf, _START], itab[leaf, _END]):
                         if j == i:
                             continue
                         px = xi - x[j, 0]
                         py = yi - x[j, 1]
                         pz = zi - x[j, 2]
-                        if periodic:
-                            px -= box * np.rint(px / box)
-                            py -= box * np.rint(py / box)
-                            pz -= box * np.rint(pz / box)
+                        px -= box * np.rint(px / box)
+                        py -= box * np.rint(py / box)
+                        pz -= box * np.rint(pz / box)
                         q2 = px * px + py * py + pz * pz
-                        if periodic and q2 > r_cut2:
-                            continue
-                        f, w = softened(q2, max(hi, h[j]))
-                        if periodic:
-                            ff, fw = _pair_short_range(math.sqrt(q2), r_s)
-                            f *= ff
-                            w *= fw
+                        f, w = softened(q2, max(hi_, h[j]))
+                        ff, fw = _pair_short_range(math.sqrt(q2), r_s)
                         mj = m[j]
-                        ax -= mj * f * px
-                        ay -= mj * f * py
-                        az -= mj * f * pz
-                        phi -= mj * w
-                    n = itab[n, _NEXT]
-                else:
-                    n += 1  # opened: descend to the first child
+                        ax -= mj * f * ff * px
+                        ay -= mj * f * ff * py
+                        az -= mj * f * ff * pz
+                        phi -= mj * w * fw
+            else:
+                bx, by, bz, bphi = _pairs_softened(xi, yi, zi, hi_, i, ux, uy, uz, um, uh, uj)
+                ax += bx
+                ay += by
+                az += bz
+                phi += bphi
             acc[k, 0] = ax
             acc[k, 1] = ay
             acc[k, 2] = az
@@ -558,11 +788,18 @@ def _evaluate(
     box: float,
     r_s: float,
     r_cut: float,
+    group_size: int,
 ) -> tuple[np.ndarray, np.ndarray]:
     targets = np.asarray(targets, dtype=np.int64)
     slots = tree.rank[targets]
     walk_order = np.argsort(slots, kind="stable")  # walk in tree order: neighbours share nodes
     s = np.ascontiguousarray(slots[walk_order])
+    groups = _group_nodes(tree.itab, group_size)
+    g_lo = np.searchsorted(s, tree.itab[groups, _START])
+    g_hi = np.searchsorted(s, tree.itab[groups, _END])
+    keep = g_hi > g_lo
+    g_lo = np.ascontiguousarray(g_lo[keep])
+    g_hi = np.ascontiguousarray(g_hi[keep])
     if old_acc is not None:
         a_old = np.sqrt((old_acc[targets[walk_order]] ** 2).sum(axis=1))
         alpha = float(err_tol_force)
@@ -578,6 +815,8 @@ def _evaluate(
         tree.itab,
         tree.node,
         s,
+        g_lo,
+        g_hi,
         float(theta) ** 2,
         alpha,
         a_old,
@@ -604,6 +843,7 @@ def tree_forces(
     err_tol_force: float = 0.005,
     old_acc: np.ndarray | None = None,
     leaf_size: int = LEAF_SIZE,
+    group_size: int = GROUP_SIZE,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Accelerations and potentials over G of ``targets``, open boundaries (Barnes-Hut).
 
@@ -626,6 +866,8 @@ def tree_forces(
         criterion.
     leaf_size : int
         Most particles in a leaf.
+    group_size : int
+        Most particles in a group of targets sharing one walk.
 
     Returns
     -------
@@ -635,7 +877,7 @@ def tree_forces(
         Potentials over G (mass length^-1), the particle itself excluded.
     """
     tree = build(pos, mass, h, 0.0, leaf_size)
-    return _evaluate(tree, targets, theta, err_tol_force, old_acc, 0.0, 0.0, 0.0)
+    return _evaluate(tree, targets, theta, err_tol_force, old_acc, 0.0, 0.0, 0.0, group_size)
 
 
 def short_range(
@@ -651,18 +893,19 @@ def short_range(
     err_tol_force: float = 0.005,
     old_acc: np.ndarray | None = None,
     leaf_size: int = LEAF_SIZE,
+    group_size: int = GROUP_SIZE,
 ) -> tuple[np.ndarray, np.ndarray]:
     """TreePM's short-range accelerations and potentials over G in a periodic box.
 
     The tree walk of :func:`tree_forces` with every node and particle at its nearest image,
     TreePM's erfc factors on pairs and the truncated kernel's multipole expansion on nodes,
-    and nothing beyond ``r_cut`` (Springel 2005, section 3.1; module docstring).
+    and no node beyond ``r_cut`` (Springel 2005, section 3.1; module docstring).
 
     Parameters
     ----------
     pos : ndarray, shape (N, 3)
         Positions in ``[0, box)`` (length).
-    mass, h, targets, theta, err_tol_force, old_acc, leaf_size
+    mass, h, targets, theta, err_tol_force, old_acc, leaf_size, group_size
         As in :func:`tree_forces`.
     box : float
         Periodic box side (length).
@@ -681,7 +924,7 @@ def short_range(
     if not (box > 0.0 and r_s > 0.0 and 0.0 < r_cut <= 0.5 * box):
         raise ValueError(f"need box > 0, r_s > 0 and 0 < r_cut <= box/2, got {box}, {r_s}, {r_cut}")
     tree = build(pos, mass, h, box, leaf_size)
-    return _evaluate(tree, targets, theta, err_tol_force, old_acc, box, r_s, r_cut)
+    return _evaluate(tree, targets, theta, err_tol_force, old_acc, box, r_s, r_cut, group_size)
 
 
 def tree_method(pos, mass, h, targets, box, solver, old_acc):

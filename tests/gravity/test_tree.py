@@ -1,7 +1,7 @@
 """The Barnes-Hut tree (open) and its periodic short-range mode against the direct sum.
 
 Cost: 32^3 particles, forces compared on 600 random targets (direct: 2e7 pairs per set);
-the tree itself walks only those targets. About 40 s from a cold numba cache on a loaded
+the tree walks those targets, or all 32^3 in two tests. About 40 s from a cold numba cache on a loaded
 2-core machine, a few seconds warm.
 """
 
@@ -39,7 +39,10 @@ def _errors(acc, ref):
 
 def test_accuracy_with_the_defaults(particles):
     pos, mass, _, targets, ref, ref_pot = particles
-    forces = accelerations(pos, mass, EPS, method="tree", targets=targets)
+    # every particle a target: the grouped walk as a run uses it (the other tests' few targets
+    # mostly walk alone)
+    forces = accelerations(pos, mass, EPS, method="tree")
+    forces = forces._replace(acc=forces.acc[targets], pot=forces.pot[targets])
     p50, p99 = np.percentile(_errors(forces.acc, ref), [50, 99])
     # the issue's targets at the defaults (theta 0.5, quadrupoles); measured ~4e-4 / 2e-3
     assert p50 <= 2e-3 and p99 <= 1e-2, (p50, p99)
@@ -181,11 +184,11 @@ def test_short_range_with_the_default_cut_off(periodic_set):
     pot = np.empty(targets.size)
     direct_sum(pos, mass, h, targets, 1.0, r_s, ref, pot)
     direct_sum(pos, mass, h, targets, 1.0, 0.0, full, pot)
-    acc, _ = tree.short_range(pos, mass, h, targets, 1.0, r_s, 4.5 * r_s)
-    # RCUT = 4.5 drops pairs whose force factor is below ~2e-2 (GADGET's choice): an error
-    # of TreePM's total force, so measured against the total's size, for which the
+    acc = tree.short_range(pos, mass, h, np.arange(N), 1.0, r_s, 4.5 * r_s)[0][targets]
+    # RCUT = 4.5 drops nodes whose pairs' force factors are below ~2e-2 (GADGET's choice):
+    # an error of TreePM's total force, so measured against the total's size, for which the
     # minimum-image Newtonian sum stands in (it differs from the periodic force by the
-    # box-scale mesh part only). Measured 1e-3 / 6e-3 (uniform), 2e-4 / 8e-4 (clustered):
+    # box-scale mesh part only). Measured 4e-4 / 3e-3 (uniform), 1e-4 / 7e-4 (clustered):
     # the issue's targets hold with this part's error alone
     err = np.linalg.norm(acc - ref, axis=1) / np.linalg.norm(full, axis=1)
     p50, p99 = np.percentile(err, [50, 99])
