@@ -808,24 +808,30 @@ def _evaluate(
         alpha = 0.0
     acc_w = np.empty((s.size, 3))
     pot_w = np.empty(s.size)
-    _walk(
-        tree.x,
-        tree.m,
-        tree.h,
-        tree.itab,
-        tree.node,
-        s,
-        g_lo,
-        g_hi,
-        float(theta) ** 2,
-        alpha,
-        a_old,
-        float(box),
-        float(r_s),
-        float(r_cut),
-        acc_w,
-        pot_w,
-    )
+    # groups differ in cost (clustered sets): hand them to the threads a few at a time
+    chunk = numba.get_parallel_chunksize()
+    numba.set_parallel_chunksize(4)
+    try:
+        _walk(
+            tree.x,
+            tree.m,
+            tree.h,
+            tree.itab,
+            tree.node,
+            s,
+            g_lo,
+            g_hi,
+            float(theta) ** 2,
+            alpha,
+            a_old,
+            float(box),
+            float(r_s),
+            float(r_cut),
+            acc_w,
+            pot_w,
+        )
+    finally:
+        numba.set_parallel_chunksize(chunk)
     acc = np.empty_like(acc_w)
     pot = np.empty_like(pot_w)
     acc[walk_order] = acc_w
