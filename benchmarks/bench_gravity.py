@@ -12,7 +12,7 @@ and three Plummer spheres with central densities 1:10:100) at each ``--n``:
 3. pytreegrav (if installed; it is not a dependency: ``pip install pytreegrav``), run in the
    same process alternately with ours, on the same particles and softening (its ``softening``
    is the spline support, our ``h``), at the same opening angle, and ours at the largest
-   theta of 0.5..0.9 whose two error percentiles are no worse than pytreegrav's at 0.5 (the
+   theta of 0.5..0.8 whose two error percentiles are no worse than pytreegrav's at 0.5 (the
    same measured accuracy);
 4. the tree's memory per particle: the arrays it holds, and the peak resident-set growth of
    a fresh process that builds it and walks every particle, at the largest ``--n``.
@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import resource
 import subprocess
 import sys
 import time
@@ -64,13 +63,18 @@ def softening(n: int) -> float:
     return 1.0 / (30.0 * n ** (1.0 / 3.0))
 
 
-def best_of(repeat: int, fn, *args) -> float:
-    times = []
+def best_of(repeat: int, fn, *args) -> tuple[float, float]:
+    """Best wall time and the process CPU time of that run (all threads) of ``repeat`` calls.
+
+    On a loaded machine the wall time counts the waits for a core; the CPU time does not.
+    """
+    best = (np.inf, np.inf)
     for _ in range(repeat):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn(*args)
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
+    return best
 
 
 def percentiles(acc: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
@@ -79,19 +83,30 @@ def percentiles(acc: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
     return float(p50), float(p99)
 
 
+def _status(field: str) -> int:
+    """A field of /proc/self/status in bytes (Linux)."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError(f"no {field} in /proc/self/status")
+
+
 def memory_child(n: int) -> None:
     """In a fresh process: peak RSS growth of building the tree of n particles and walking it."""
     pos, mass = samples.clustered(n, np.random.default_rng(1))
     h = np.full(n, SPLINE_PER_PLUMMER * softening(n))
     small = slice(0, 2000)
     tree.tree_forces(pos[small], mass[small], h[small], np.arange(2000))  # compile / load
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")  # reset the peak (VmHWM) to the current RSS
+    before = _status("VmRSS")
     t = tree.build(pos, mass, h)
     held = t.nbytes
     del t
     tree.tree_forces(pos, mass, h, np.arange(n))
-    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    # the inputs (pos, mass, h: 40 B) and the outputs (acc, pot: 32 B) are the caller's
+    after = _status("VmHWM")
+    # the inputs (pos, mass, h: 40 B) are the caller's; the outputs (acc, pot: 32 B) count
     print(f"{held / n:.0f} {(after - before) / n:.0f}")
 
 
@@ -111,7 +126,10 @@ def main() -> None:
         f"# bench_gravity: {platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} cores, numba threads {threads}, {load()}"
     )
-    print("# us/particle = wall time of one force evaluation of every particle / N")
+    print(
+        "# us/particle = wall time of one force evaluation of every particle / N (build "
+        "included); cpu: the process CPU time of that run, all threads, / N"
+    )
     have_pm = "treepm" in METHODS
     for n in args.n:
         for kind in ("uniform", "clustered"):
@@ -125,8 +143,10 @@ def main() -> None:
             direct_sum(pos, mass, h, tg, 0.0, 0.0, ref, pot)
             tree.tree_forces(pos[:2000], mass[:2000], h[:2000], np.arange(2000))  # compile
             err = {}
-            for theta in (0.5, 0.6, 0.7, 0.8, 0.9):
-                err[theta] = percentiles(tree.tree_forces(pos, mass, h, tg, theta=theta)[0], ref)
+            for theta in (0.5, 0.6, 0.7, 0.8):
+                # every particle a target, as timed (the grouped walk: a few targets alone
+                # would each walk by themselves, with larger errors)
+                err[theta] = percentiles(force(pos, mass, h, "tree", theta, 1)[tg], ref)
             print(f"\n## N = {n:.0e} {kind}, softening {eps:.2e} (unit cube)")
             if pytreegrav is not None:
                 for par in (False, True):  # compile both of its variants
@@ -153,26 +173,27 @@ def main() -> None:
                     for name, theta in cases:
                         t = best_of(1, force, pos, mass, h, name, theta, nt)
                         key = (name, theta)
-                        best[key] = min(best.get(key, np.inf), t)
-                for (name, theta), t in best.items():
+                        best[key] = min(best.get(key, (np.inf, np.inf)), t)
+                for (name, theta), (t, cpu) in best.items():
                     e = err[theta] if name == "tree" else ptg_err[theta]
                     print(
                         f"{name:10s} theta {theta:.1f} {nt} thr: {1e6 * t / n:7.2f} us/particle"
+                        f" (cpu {1e6 * cpu / n:6.2f})"
                         f"   errors p50 {e[0]:.1e} p99 {e[1]:.1e}   ({load()})"
                     )
                 if pytreegrav is not None:
-                    ratio_same = best[("pytreegrav", 0.5)] / best[("tree", 0.5)]
-                    ratio_acc = best[("pytreegrav", 0.5)] / best[("tree", matched)]
+                    ratio_same = best[("pytreegrav", 0.5)][0] / best[("tree", 0.5)][0]
+                    ratio_acc = best[("pytreegrav", 0.5)][0] / best[("tree", matched)][0]
                     print(
                         f"  pytreegrav / tree, {nt} thr: {ratio_same:.2f}x at theta 0.5; "
                         f"{ratio_acc:.2f}x at the same accuracy (tree theta {matched:.1f} vs "
                         f"pytreegrav 0.5)"
                     )
                 if have_pm:
-                    pm = best_of(args.repeat, treepm, pos, mass, eps)
+                    pm, cpu = best_of(args.repeat, treepm, pos, mass, eps)
                     print(
                         f"treepm     (periodic, defaults) {nt} thr: {1e6 * pm / n:7.2f} "
-                        f"us/particle   ({load()})"
+                        f"us/particle (cpu {1e6 * cpu / n:6.2f})   ({load()})"
                     )
             numba.set_num_threads(max(threads))
     n = max(args.n)
