@@ -45,10 +45,11 @@ node's particles are one contiguous slice ``[start, end)`` of the sorted arrays:
 * **Periodic short range** (:func:`short_range`, for TreePM, Springel 2005, section 3.1): every
   node and particle is taken at its nearest image, a node whose cube lies farther than
   ``r_cut = RCUT r_s`` from the group's box is skipped, and pair terms carry the erfc factors
-  of :func:`hydrotools.gravity.kernel.short_range`. The pairs of a leaf that is listed are
-  all summed, even those a little beyond r_cut: the cut is at r_cut or beyond for every
-  target, never a sharp cut through a leaf (a sharp per-pair cut doubled the 50th percentile
-  error of TreePM's short-range part at RCUT 4.5 on a 32^3 random set). Two changes to the opening
+  of :func:`hydrotools.gravity.kernel.short_range`, each pair cut at r_cut as in GADGET, so that
+  every particle sees the same pair set about it (a lattice then feels no force; summing a
+  listed leaf's pairs whole halved the 50th percentile error on a 32^3 random set, but made
+  the set depend on where the leaves' boundaries fall and broke the lattice's symmetry).
+  Two changes to the opening
   test: the geometric criterion compares l with the distance from the target to the node's
   nearest point, not to its centre of mass (the truncated kernel varies on the scale r_s, so
   the expansion converges more slowly than Newton's: at theta = 0.5 this cuts the 99th
@@ -747,7 +748,9 @@ def _walk(
                 phi += bphi
             hi_ = h[i]
             if periodic:
-                # the other leaves: softened pairs, the short range's factors and cut
+                # the other leaves: softened pairs with the short range's factors, each cut at r_cut
+                # (GADGET's per-pair cut: the same pair set around every particle, so a lattice
+                # feels no force; summing whole leaves made it depend on the leaf boundaries)
                 for q in range(n_near):
                     leaf = near[q]
                     for j in range(itab[leaf, _START], itab[leaf, _END]):
@@ -760,6 +763,8 @@ def _walk(
                         py -= box * np.rint(py / box)
                         pz -= box * np.rint(pz / box)
                         q2 = px * px + py * py + pz * pz
+                        if q2 > r_cut2:
+                            continue
                         f, w = softened(q2, max(hi_, h[j]))
                         ff, fw = _pair_short_range(math.sqrt(q2), r_s)
                         mj = m[j]
