@@ -14,12 +14,17 @@ from hydrotools.config import (
     positive,
     section,
 )
+from hydrotools.constants import G_NEWTON
 from hydrotools.cooling.model import Gas
+from hydrotools.gravity import Solver
 from hydrotools.sfr.katz96 import Katz96SF
 from hydrotools.sfr.sh03 import SH03Params
 from hydrotools.sph.kernels import KERNELS
 from hydrotools.sph.schemes.gadget2.hydro import FORMULATIONS, VISCOSITIES
 from hydrotools.units import GADGET_LENGTH_CM, GADGET_MASS_G, GADGET_VELOCITY_CM_S, UnitSystem
+
+#: the particle types of a run (GADGET's PartType0, 1, 4) by the names of their softenings
+PARTICLE_TYPES = {"gas": 0, "dark_matter": 1, "stars": 4}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,17 +130,81 @@ class PhysicsConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class Softening:
+    """Plummer-equivalent gravitational softening epsilon per particle type (GADGET's
+    ``SofteningComovingType*``; the spline kernel reaches 2.8 epsilon), internal length.
+    0 means not set: every type a run holds needs one when gravity is on."""
+
+    gas: float = param(0.0, doc="gas (PartType0)", check=non_negative)
+    dark_matter: float = param(0.0, doc="dark matter (PartType1)", check=non_negative)
+    stars: float = param(0.0, doc="stars (PartType4)", check=non_negative)
+
+
+@dataclasses.dataclass(frozen=True)
+class ExternalPotential:
+    """A static external potential centred on the box centre
+    (:mod:`hydrotools.gravity.external`), internal units."""
+
+    kind: str = param(
+        "none",
+        doc="none | point_mass | hernquist | nfw",
+        check=one_of("none", "point_mass", "hernquist", "nfw"),
+    )
+    mass: float = param(
+        1.0,
+        doc="point_mass: M; hernquist: total mass M; nfw: M_s = 4 pi rho_0 r_s^3",
+        check=positive,
+    )
+    scale_radius: float = param(1.0, doc="hernquist: a; nfw: r_s", check=positive)
+    softening: float = param(
+        0.0, doc="point_mass: Plummer softening of the point mass", check=non_negative
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class GravityConfig:
+    """Self-gravity and external potentials in an SPH run (:mod:`hydrotools.sph.gravity`)."""
+
+    enabled: bool = param(False, doc="gravity on (self-gravity and the external potential)")
+    self_gravity: bool = param(True, doc="the particles' own gravity (off: external only)")
+    G: float = param(
+        0.0,
+        doc="G in internal units (GravityConstantInternal); 0: from the units section",
+        check=non_negative,
+    )
+    eta: float = param(
+        0.025, doc="time step sqrt(2 eta epsilon / |a|) (ErrTolIntAccuracy)", check=positive
+    )
+    softening: Softening = section(Softening)
+    solver: Solver = section(Solver)
+    external: ExternalPotential = section(ExternalPotential)
+
+    def constant(self, units: UnitSystem) -> float:
+        """G in the run's internal units: ``G`` when set, else G_cgs M t^2 / L^3."""
+        if self.G > 0.0:
+            return self.G
+        return G_NEWTON * units.mass * units.time**2 / units.length**3
+
+    def softening_of(self, ptype: str) -> float:
+        """The softening of a particle type by its :data:`PARTICLE_TYPES` name."""
+        return float(getattr(self.softening, ptype))
+
+
+@dataclasses.dataclass(frozen=True)
 class SPHRunConfig:
     """One SPH run: a test problem, the scheme, outputs."""
 
     problem: str = param(
         "sod",
-        doc="sod | sedov | gresho | box | kh",
-        check=one_of("sod", "sedov", "gresho", "box", "kh"),
+        doc="sod | sedov | gresho | box | kh | evrard | plummer",
+        check=one_of("sod", "sedov", "gresho", "box", "kh", "evrard", "plummer"),
     )
     dim: int = param(1, doc="dimensions (sod: 1 or 3; sedov: 3; gresho: 2)")
     resolution: int = param(
-        200, doc="particles per unit length (sod: left state; others: box side)", check=positive
+        200,
+        doc="particles per unit length (sod: left state; evrard: lattice across the diameter; "
+        "plummer: the number of particles; others: box side)",
+        check=positive,
     )
     cross_section: int = param(
         16, doc="sod in 3-D: left-state particles across the tube", check=positive
@@ -163,6 +232,8 @@ class SPHRunConfig:
     scheme: SchemeConfig = section(SchemeConfig)
     units: UnitsConfig = section(UnitsConfig)
     physics: PhysicsConfig = section(PhysicsConfig)
+    seed: int = param(1, doc="plummer: random seed of the positions and velocities")
+    gravity: GravityConfig = section(GravityConfig)
 
     def __post_init__(self) -> None:
         if self.gamma <= 1.0:
@@ -179,10 +250,58 @@ class SPHRunConfig:
             )
         if self.physics.star_formation != "none" and self.problem != "box":
             raise ConfigError("physics.star_formation", "star formation runs in problem: box")
-        allowed = {"sod": (1, 3), "sedov": (3,), "gresho": (2,), "box": (3,), "kh": (2,)}[
-            self.problem
-        ]
+        allowed = {
+            "sod": (1, 3),
+            "sedov": (3,),
+            "gresho": (2,),
+            "box": (3,),
+            "kh": (2,),
+            "evrard": (3,),
+            "plummer": (3,),
+        }[self.problem]
         if self.dim not in allowed:
             raise ConfigError(
                 "dim", f"{self.problem} runs in {' or '.join(map(str, allowed))}-D, got {self.dim}"
             )
+        self._check_gravity()
+
+    @property
+    def periodic(self) -> bool:
+        """Whether the problem's box is periodic (evrard and plummer are isolated)."""
+        return self.problem not in ("evrard", "plummer")
+
+    def particle_types(self) -> tuple[str, ...]:
+        """The :data:`PARTICLE_TYPES` this run holds (stars when it forms them)."""
+        if self.problem == "plummer":
+            return ("dark_matter",)
+        return ("gas", "stars") if self.physics.star_formation != "none" else ("gas",)
+
+    def _check_gravity(self) -> None:
+        grav = self.gravity
+        if self.problem in ("evrard", "plummer") and not grav.enabled:
+            raise ConfigError("gravity.enabled", f"{self.problem} is a self-gravitating problem")
+        if self.problem == "plummer" and self.physics.active:
+            raise ConfigError("physics", "plummer has no gas: cooling and star formation are off")
+        if not grav.enabled:
+            return
+        if self.dim != 3:
+            raise ConfigError("gravity.enabled", f"gravity runs in 3-D, not {self.dim}-D")
+        for ptype in self.particle_types():
+            if grav.softening_of(ptype) <= 0.0:
+                raise ConfigError(
+                    f"gravity.softening.{ptype}",
+                    f"gravity is on and the run holds {ptype.replace('_', ' ')}: give its "
+                    "softening (> 0, internal length; it also sets the gravitational time step)",
+                )
+        if grav.self_gravity:
+            method = grav.solver.method
+            if self.periodic and method != "treepm":
+                raise ConfigError(
+                    "gravity.solver.method",
+                    f"{self.problem} runs in a periodic box: gravity needs treepm, not {method}",
+                )
+            if not self.periodic and method == "treepm":
+                raise ConfigError(
+                    "gravity.solver.method",
+                    f"{self.problem} has open boundaries: use tree or direct, not treepm",
+                )

@@ -11,7 +11,7 @@ from hydrotools.exact.gresho import gresho_state
 from hydrotools.io.datasets import atomic_path
 from hydrotools.sph import schemes
 from hydrotools.sph.kernels import VOLUME
-from hydrotools.sph.particles import Particles, SPHParams, wrap
+from hydrotools.sph.particles import Collisionless, Particles, SPHParams, wrap
 
 
 def cubic_lattice(n: tuple[int, ...], lo: tuple[float, ...], hi: tuple[float, ...]) -> np.ndarray:
@@ -160,6 +160,88 @@ def gresho(n: int, params: SPHParams, pos: np.ndarray | None = None) -> Particle
         vel[:, 0] = np.where(r > 0, -v * d[:, 1] / r, 0.0)
         vel[:, 1] = np.where(r > 0, v * d[:, 0] / r, 0.0)
     return _particles(pos, 1.0, P, params, vel)
+
+
+def no_gas() -> Particles:
+    """An empty gas set (collisionless runs)."""
+    e3 = np.zeros((0, 3))
+    return Particles(e3, e3.copy(), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, np.int64))
+
+
+#: Evrard (1988): the sphere's mass, radius and initial specific energy over G M / R
+EVRARD_MASS = 1.0
+EVRARD_RADIUS = 1.0
+EVRARD_ENERGY = 0.05
+
+
+def evrard(n: int, params: SPHParams, G: float = 1.0) -> Particles:
+    """The Evrard (1988) collapse: a gas sphere of mass M = 1 and radius R = 1 at rest,
+    rho = M / (2 pi R^2 r) and u = 0.05 G M / R, centred in the box.
+
+    Equal-mass particles: the points of an n^3 cubic lattice across [-R, R]^3 that lie
+    within R, each moved radially from r to R (r / R)^(3/2), which turns the uniform
+    M(<r) ~ r^3 of the lattice into the M(<r) = M (r / R)^2 of rho ~ 1 / r.
+    """
+    R, M = EVRARD_RADIUS, EVRARD_MASS
+    x = cubic_lattice((n,) * 3, (-R,) * 3, (R,) * 3)
+    r = np.sqrt((x * x).sum(axis=1))
+    x, r = x[r < R], r[r < R]
+    stretch = np.where(r > 0, np.sqrt(r / R), 1.0)  # r' / r = (r / R)^(1/2)
+    x = x * stretch[:, None]
+    r_new = r * stretch
+    # the density of the model at each particle (for the first guess of H; the thermal
+    # state is set from the SPH density by the run), kept finite at the centre
+    r_floor = R * (1.0 / n) ** 1.5
+    rho = M / (2.0 * np.pi * R**2 * np.maximum(r_new, r_floor))
+    u = evrard_energy(G)
+    centre = 0.5 * params.length
+    return _gas(x + centre, M / len(x), rho, (params.gamma - 1.0) * rho * u, params)
+
+
+def evrard_energy(G: float) -> float:
+    """The Evrard sphere's initial specific energy 0.05 G M / R."""
+    return EVRARD_ENERGY * G * EVRARD_MASS / EVRARD_RADIUS
+
+
+def plummer(n: int, params: SPHParams, G: float = 1.0, seed: int = 1) -> Collisionless:
+    """A Plummer sphere in equilibrium: ``n`` equal-mass collisionless particles, total mass
+    1 and energy -1/4 (Henon's units when G = 1: scale radius a = 3 pi / 16, virial radius 1,
+    crossing time 2 sqrt(2)), centred in the box, centre of mass at rest.
+
+    Sampled as Aarseth, Henon & Wielen (1974): r = a (X^(-2/3) - 1)^(-1/2) from the cumulative
+    mass fraction X (here stratified: X_i = (i + U_i) / n, one per mass shell, which removes
+    the sampling noise of the Lagrangian radii), the speed v = q v_esc(r),
+    v_esc = sqrt(2 G M) (r^2 + a^2)^(-1/4), with q drawn by rejection from the distribution
+    function's g(q) = q^2 (1 - q^2)^(7/2), and isotropic directions for both.
+    """
+    rng = np.random.default_rng(seed)
+    M = 1.0
+    a = 3.0 * np.pi / 16.0
+    X = (np.arange(n) + rng.random(n)) / n
+    r = a / np.sqrt(X ** (-2.0 / 3.0) - 1.0)
+    q = np.empty(n)
+    todo = np.arange(n)
+    while todo.size:  # g(q) <= 0.1 on [0, 1]
+        x, y = rng.random(todo.size), 0.1 * rng.random(todo.size)
+        ok = y < x * x * (1.0 - x * x) ** 3.5
+        q[todo[ok]] = x[ok]
+        todo = todo[~ok]
+    v = q * np.sqrt(2.0 * G * M) * (r * r + a * a) ** (-0.25)
+    pos = r[:, None] * _isotropic(rng, n)
+    vel = v[:, None] * _isotropic(rng, n)
+    pos -= pos.mean(axis=0)
+    vel -= vel.mean(axis=0)
+    return Collisionless(
+        pos + 0.5 * params.length, vel, np.full(n, M / n), np.arange(1, n + 1, dtype=np.int64)
+    )
+
+
+def _isotropic(rng: np.random.Generator, n: int) -> np.ndarray:
+    """n unit vectors with isotropic directions, (n, 3)."""
+    mu = 2.0 * rng.random(n) - 1.0
+    phi = 2.0 * np.pi * rng.random(n)
+    s = np.sqrt(1.0 - mu * mu)
+    return np.stack([s * np.cos(phi), s * np.sin(phi), mu], axis=1)
 
 
 def make_glass(

@@ -134,6 +134,98 @@ class Particles:
                 )
 
 
+def _empty(*shape: int):
+    return lambda: np.zeros((0, *shape))
+
+
+@dataclasses.dataclass
+class Collisionless:
+    """Struct of arrays of particles that feel and source gravity only: dark matter
+    (GADGET's PartType1) and, through :class:`hydrotools.sph.subgrid.Stars`, stars.
+
+    Kept beside :class:`Particles` rather than in it: the SPH loops, the cell sort and the
+    limiter then see the gas alone, as they do without gravity, and only
+    :mod:`hydrotools.sph.gravity` gathers every set for the gravitational forces.
+    """
+
+    pos: np.ndarray = dataclasses.field(default_factory=_empty(3))
+    vel: np.ndarray = dataclasses.field(default_factory=_empty(3))
+    mass: np.ndarray = dataclasses.field(default_factory=_empty())
+    ids: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    #: gravitational acceleration (self-gravity and external potential; zero without gravity)
+    acc: np.ndarray = dataclasses.field(default_factory=_empty(3), repr=False)
+    #: per-particle arrays of other modules by name (gravity's potentials, time bins)
+    extra: dict[str, np.ndarray] = dataclasses.field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        if len(self.acc) != self.n:
+            self.acc = np.zeros((self.n, 3))
+
+    @property
+    def n(self) -> int:
+        """Number of particles."""
+        return self.mass.size
+
+    def append(self, pos, vel, mass, ids) -> None:
+        """Add particles at rest in the timeline (zero acceleration and :attr:`extra` rows)."""
+        k = len(mass)
+        self.pos = np.concatenate([self.pos, pos])
+        self.vel = np.concatenate([self.vel, vel])
+        self.mass = np.concatenate([self.mass, mass])
+        self.ids = np.concatenate([self.ids, ids])
+        self.acc = np.concatenate([self.acc, np.zeros((k, 3))])
+        for name, arr in self.extra.items():
+            self.extra[name] = np.concatenate([arr, np.zeros((k, *arr.shape[1:]), arr.dtype)])
+
+    def drift(self, dt: float, params: SPHParams) -> None:
+        """x += v dt, wrapped into a periodic box."""
+        self.pos = self.pos + self.vel * dt
+        wrap(self.pos, params)
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """The GADGET-4 datasets of the set (positions, velocities, masses, IDs)."""
+        return {
+            "Coordinates": self.pos,
+            "Velocities": self.vel,
+            "Masses": self.mass,
+            "ParticleIDs": self.ids.astype(np.uint64),
+        }
+
+    @classmethod
+    def from_snapshot(cls, group: dict[str, np.ndarray]) -> Collisionless:
+        """The set from a snapshot's group (empty when it has none)."""
+        if not group:
+            return cls()
+        return cls(
+            np.array(group["Coordinates"], dtype=float).reshape(-1, 3),
+            np.array(group["Velocities"], dtype=float).reshape(-1, 3),
+            np.array(group["Masses"], dtype=float),
+            np.array(group["ParticleIDs"], dtype=np.int64),
+        )
+
+    def check(self, params: SPHParams, what: str) -> None:
+        """Refuse non-positive or NaN masses, NaN positions or velocities, particles outside
+        a periodic box (``what`` names the set in the message)."""
+        good = np.isfinite(self.mass) & (self.mass > 0)
+        if not np.all(good):
+            k = int(np.argmax(~good))
+            raise InputError(f"{what} particle {self.ids[k]} has mass {float(self.mass[k])!r}")
+        for name in ("pos", "vel"):
+            bad = ~np.isfinite(getattr(self, name)).all(axis=1)
+            if np.any(bad):
+                k = int(np.argmax(bad))
+                raise InputError(f"{what} particle {self.ids[k]} has a non-finite {name}")
+        if params.periodic:
+            L = params.length
+            out = ((self.pos < 0) | (self.pos >= L)).any(axis=1)
+            if np.any(out):
+                k = int(np.argmax(out))
+                raise InputError(
+                    f"{what} particle {self.ids[k]} at {self.pos[k].tolist()} lies outside the "
+                    f"periodic box {list(params.box)}"
+                )
+
+
 def _rows(arr: np.ndarray, perm: np.ndarray) -> np.ndarray:
     """arr[perm] along the first axis (any trailing shape)."""
     rows = _take(arr.reshape(arr.shape[0], -1), perm)

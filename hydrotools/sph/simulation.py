@@ -26,7 +26,8 @@ from hydrotools.io import read_snapshot, write_snapshot
 from hydrotools.runloop import DiagnosticsLayout, OutputFormat, run_loop
 from hydrotools.sph import ics, schemes
 from hydrotools.sph.config import SchemeConfig, SPHRunConfig
-from hydrotools.sph.particles import DECOUPLED_UNTIL, Particles, SPHParams
+from hydrotools.sph.gravity import EXTERNAL_POTENTIAL, GRAV_ACC, POTENTIAL, Gravity
+from hydrotools.sph.particles import DECOUPLED_UNTIL, Collisionless, Particles, SPHParams
 from hydrotools.sph.step import compute_forces, conserved, courant_step, kdk_step, sort_by_cell
 from hydrotools.sph.subgrid import SFR, X_COLD, Stars, Subgrid, equilibrium_state
 from hydrotools.sph.timebins import advance
@@ -41,12 +42,21 @@ def scheme_params(cfg: SPHRunConfig) -> SPHParams:
         "gresho": (1.0, 1.0, 1.0),
         "box": (cfg.box_size,) * 3,
         "kh": (1.0, 1.0, 1.0),
+        # isolated spheres (open boundaries): the box only places them, at its centre
+        "evrard": (2.0, 2.0, 2.0),
+        "plummer": (2.0, 2.0, 2.0),
     }[cfg.problem]
-    return SPHParams(dim=cfg.dim, box=box, periodic=True, gamma=cfg.gamma, scheme=cfg.scheme)
+    return SPHParams(
+        dim=cfg.dim, box=box, periodic=cfg.periodic, gamma=cfg.gamma, scheme=cfg.scheme
+    )
 
 
 def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
-    """Particles of the configured problem."""
+    """Gas particles of the configured problem (none for plummer)."""
+    if cfg.problem == "evrard":
+        return ics.evrard(cfg.resolution, prm, G=cfg.gravity.constant(cfg.units.system()))
+    if cfg.problem == "plummer":
+        return ics.no_gas()
     if cfg.problem == "box":
         rho, u = box_state(cfg)
         return ics.uniform_box(cfg.resolution, prm, rho, u)
@@ -79,6 +89,14 @@ def initial_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Particles:
     return ics.gresho(cfg.resolution, prm, pos=pos)
 
 
+def dark_matter_conditions(cfg: SPHRunConfig, prm: SPHParams) -> Collisionless:
+    """Dark matter particles of the configured problem (none but for plummer)."""
+    if cfg.problem == "plummer":
+        G = cfg.gravity.constant(cfg.units.system())
+        return ics.plummer(cfg.resolution, prm, G=G, seed=cfg.seed)
+    return Collisionless()
+
+
 def box_state(cfg: SPHRunConfig) -> tuple[float, float]:
     """Density and specific energy [internal units] of the uniform box: n_H = ``box_nH``
     and equilibrium gas at ``box_T`` (mu of the run's cooling model)."""
@@ -98,7 +116,9 @@ def snapshot_times(cfg: SPHRunConfig) -> np.ndarray:
     return cfg.t_end * np.arange(1, cfg.n_snapshots + 1) / cfg.n_snapshots
 
 
-def _gas(p: Particles, prm: SPHParams, units: UnitSystem) -> dict[str, np.ndarray]:
+def _gas(
+    p: Particles, prm: SPHParams, units: UnitSystem, gravity: bool = False
+) -> dict[str, np.ndarray]:
     out = {
         "Coordinates": p.pos,
         "Velocities": p.vel,
@@ -119,7 +139,35 @@ def _gas(p: Particles, prm: SPHParams, units: UnitSystem) -> dict[str, np.ndarra
         out["ColdGasFraction"] = p.extra[X_COLD]
     if DECOUPLED_UNTIL in p.extra:
         out["WindDecoupledUntil"] = p.extra[DECOUPLED_UNTIL]
+    if gravity:
+        out["GravitationalAcceleration"] = p.extra[GRAV_ACC]
+        out.update(_potentials(p))
     return out
+
+
+def _potentials(s: Particles | Collisionless) -> dict[str, np.ndarray]:
+    """A set's gravitational potentials (self-gravity, external) as snapshot datasets."""
+    return {"Potential": s.extra[POTENTIAL], "ExternalPotential": s.extra[EXTERNAL_POTENTIAL]}
+
+
+def _collisionless(s: Collisionless, gravity: bool) -> dict[str, np.ndarray]:
+    """A collisionless set's datasets (with its gravitational state when gravity is on)."""
+    out = s.snapshot()
+    if gravity:
+        out["Acceleration"] = s.acc
+        out.update(_potentials(s))
+    return out
+
+
+def _read_gravity(s: Particles | Collisionless, group: dict[str, np.ndarray]) -> None:
+    """The gravitational state a snapshot stores for a restart (when it has one)."""
+    if "Potential" in group:
+        s.extra[POTENTIAL] = np.array(group["Potential"], dtype=float)
+        s.extra[EXTERNAL_POTENTIAL] = np.array(group["ExternalPotential"], dtype=float)
+    if "GravitationalAcceleration" in group:
+        s.extra[GRAV_ACC] = np.array(group["GravitationalAcceleration"], dtype=float)
+    if isinstance(s, Collisionless) and "Acceleration" in group:
+        s.acc = np.array(group["Acceleration"], dtype=float).reshape(-1, 3)
 
 
 def write_glass(p: Particles, prm: SPHParams, path: Path, parameters: dict) -> Path:
@@ -162,6 +210,7 @@ def particles_from_snapshot(snap: dict, prm: SPHParams) -> Particles:
         scheme.read_force_state(p, g)
     if "WindDecoupledUntil" in g:
         p.extra[DECOUPLED_UNTIL] = np.array(g["WindDecoupledUntil"], dtype=float)
+    _read_gravity(p, g)
     return p
 
 
@@ -184,28 +233,38 @@ def _diag_row(
     sub: Subgrid | None,
     totals: dict[str, float],
     updates: int,
+    dm: Collisionless | None = None,
+    gravity: Gravity | None = None,
 ) -> dict[str, float]:
-    """One row of the diagnostics: conserved totals of gas and stars, the step, neighbour
-    counts and, with subgrid physics, star formation and temperatures."""
+    """One row of the diagnostics: conserved totals of gas, dark matter and stars (with
+    gravity, the potential energy in the total), the step, neighbour counts and, with
+    subgrid physics, star formation and temperatures."""
     row = conserved(p, prm)
-    if stars.n:
-        m = stars.mass
+    for s in (dm, stars):
+        if s is None or not s.n:
+            continue
+        m = s.mass
         row["mass"] += float(m.sum())
         centre = 0.5 * prm.length
-        mom = (m[:, None] * stars.vel).sum(axis=0)
-        ang = (m[:, None] * np.cross(stars.pos - centre, stars.vel)).sum(axis=0)
+        mom = (m[:, None] * s.vel).sum(axis=0)
+        ang = (m[:, None] * np.cross(s.pos - centre, s.vel)).sum(axis=0)
         for k, ax in enumerate("xyz"):
             row[f"momentum_{ax}"] += float(mom[k])
             row[f"angular_momentum_{ax}"] += float(ang[k])
-        kin = 0.5 * float(np.sum(m * (stars.vel**2).sum(axis=1)))
+        kin = 0.5 * float(np.sum(m * (s.vel**2).sum(axis=1)))
         row["kinetic_energy"] += kin
         row["total_energy"] += kin
+    if gravity is not None:
+        pot = gravity.potential_energy(p)
+        row["potential_energy"] = pot
+        row["total_energy"] += pot
+    has_gas = p.n > 0
     row.update(
         time=p.time,
         dt=dt,
-        ngb_min=float(p.n_ngb.min()),
-        ngb_mean=float(p.n_ngb.mean()),
-        ngb_max=float(p.n_ngb.max()),
+        ngb_min=float(p.n_ngb.min()) if has_gas else 0.0,
+        ngb_mean=float(p.n_ngb.mean()) if has_gas else 0.0,
+        ngb_max=float(p.n_ngb.max()) if has_gas else 0.0,
         particle_updates=float(updates),
     )
     if sub is not None:
@@ -235,6 +294,7 @@ def _diagnostics_layout(units: UnitSystem) -> DiagnosticsLayout:
         "mass": mass,
         "kinetic_energy": energy,
         "thermal_energy": energy,
+        "potential_energy": energy,
         "total_energy": energy,
         "dt": f"{U.time:.7g} s",
         "ngb_min": "1",
@@ -259,7 +319,9 @@ def _diagnostics_layout(units: UnitSystem) -> DiagnosticsLayout:
         unit_of[f"momentum_{ax}"] = f"{U.mass * U.velocity:.7g} g cm s^-1"
         unit_of[f"angular_momentum_{ax}"] = f"{U.mass * U.length * U.velocity:.7g} g cm^2 s^-1"
     long_names = {
-        "mass": "total mass (gas and stars)",
+        "mass": "total mass (gas, dark matter and stars)",
+        "potential_energy": "gravitational potential energy, self (1/2 sum m phi) and external",
+        "total_energy": "kinetic + thermal (+ potential with gravity) energy",
         "sfr": "star formation rate of the gas (model rate)",
         "mean_temperature": "mass-weighted mean gas temperature",
         "mean_nH": "mass-weighted mean hydrogen number density",
@@ -307,29 +369,44 @@ class SPHSimulation:
         self.parameters = describe(cfg)
         if snap is None:
             p = initial_conditions(cfg, prm)
+            self.dm = dark_matter_conditions(cfg, prm)
             self.stars = Stars()
         else:
             p = particles_from_snapshot(snap, prm)
             self.stars = Stars.from_snapshot(snap["stars"])
+            self.dm = Collisionless.from_snapshot(snap.get("dark_matter", {}))
+            _read_gravity(self.stars, snap["stars"])
+            _read_gravity(self.dm, snap.get("dark_matter", {}))
         self.particles = p
         p.check(prm)
+        self.dm.check(prm, "dark matter")
+        self.gravity = None
+        if cfg.gravity.enabled:
+            sets = {"dark_matter": self.dm, "stars": self.stars}
+            self.gravity = Gravity(cfg.gravity, self.units, prm, sets)
         self.sub = None
         if cfg.physics.active:
             m0 = gas_particle_mass(cfg) if cfg.problem == "box" else float(np.mean(p.mass))
             self.sub = Subgrid(cfg.physics, self.units, m0)
         row = last_row or {}
         self.totals = {k: float(row.get(k, 0.0)) for k in CUMULATIVE}
-        stars = self.stars
-        self.next_id = int(max(p.ids.max(), stars.ids.max() if stars.n else 0)) + 1
+        self.next_id = 1 + int(
+            max((s.ids.max() for s in (p, self.stars, self.dm) if s.n), default=0)
+        )
         #: steps taken by this process (``max_steps`` bounds them)
         self.steps = 0
         if p.acc is None:  # fresh start (or a snapshot without the force state)
-            compute_forces(p, prm, grid=sort_by_cell(p, prm))
-            if cfg.problem == "box" and snap is None:
-                # start at exactly T0: the energy of the SPH density, not of the nominal one
-                _, u0 = box_state(cfg)
+            compute_forces(p, prm, grid=sort_by_cell(p, prm) if p.n else None)
+            if cfg.problem in ("box", "evrard") and snap is None:
+                # start at exactly T0 (u0): the energy of the SPH density, not of the nominal one
+                G = cfg.gravity.constant(self.units)
+                u0 = box_state(cfg)[1] if cfg.problem == "box" else ics.evrard_energy(G)
                 p.thermal = schemes.of(prm).thermal_from_energy(np.full(p.n, u0), p.rho, prm)
                 compute_forces(p, prm)
+            if self.gravity is not None:
+                self.gravity.forces(p)
+        elif self.gravity is not None and POTENTIAL not in p.extra:
+            raise DataFileError("the snapshot has no gravitational state to restart with gravity")
 
     @property
     def time(self) -> float:
@@ -346,7 +423,17 @@ class SPHSimulation:
         return self._row(0.0, 0)
 
     def _row(self, dt: float, updates: int) -> dict[str, float]:
-        return _diag_row(self.particles, self.prm, dt, self.stars, self.sub, self.totals, updates)
+        return _diag_row(
+            self.particles,
+            self.prm,
+            dt,
+            self.stars,
+            self.sub,
+            self.totals,
+            updates,
+            self.dm,
+            self.gravity,
+        )
 
     def advance(self, t_target: float, on_step: Callable[[dict[str, float]], None]) -> None:
         """Step to exactly ``t_target`` (global steps: the last one cut to land on it;
@@ -364,7 +451,9 @@ class SPHSimulation:
             def step_done(dt_sys: float, updated: int) -> None:
                 on_step(self._row(dt_sys, updated))
 
-            self.steps += advance(p, prm, t_target, step_done, cfg.max_steps - self.steps)
+            self.steps += advance(
+                p, prm, t_target, step_done, cfg.max_steps - self.steps, self.gravity
+            )
             p.time = t_target
             return
         sub = self.sub
@@ -373,6 +462,8 @@ class SPHSimulation:
             dt = courant_step(p, prm)
             if sub is not None:
                 dt = min(dt, sub.time_step(p, prm))
+            if self.gravity is not None:
+                dt = min(dt, self.gravity.min_time_step(p))
             if not math.isfinite(dt) or dt < cfg.dt_min:
                 raise ConvergenceError(
                     f"the time step collapsed to {dt!r} (< dt_min = {cfg.dt_min!r}) "
@@ -381,10 +472,11 @@ class SPHSimulation:
             hit = dt >= t_target - p.time
             if hit:
                 dt = t_target - p.time
-            kdk_step(p, prm, dt)
+            kdk_step(p, prm, dt, self.gravity)
             if hit:
                 p.time = t_target
-            self.stars.drift(dt, prm)
+            if self.gravity is None:  # with gravity the stars drifted (and were kicked) above
+                self.stars.drift(dt, prm)
             if sub is not None:
                 self._subgrid(dt)
             self.steps += 1
@@ -410,10 +502,14 @@ class SPHSimulation:
             # formation and wind launches; recompute them so that the next kick keeps the
             # pairwise antisymmetry, i.e. conserves momentum exactly
             compute_forces(p, self.prm)
+            if self.gravity is not None:
+                self.gravity.forces(p)
 
     def output(self) -> dict:
         """The current snapshot, laid out as :func:`read_snapshot` returns one (copies)."""
         p, prm = self.particles, self.prm
+        grav = self.gravity is not None
+        copy = lambda group: {k: np.array(v) for k, v in group.items()}  # noqa: E731
         return {
             "time": p.time,
             "box": np.array(prm.length, dtype=float),
@@ -421,12 +517,9 @@ class SPHSimulation:
             "dim": prm.dim,
             "units": self.units.gadget_attributes(),
             "parameters": self.parameters,
-            "gas": {k: np.array(v) for k, v in _gas(p, prm, self.units).items()},
-            "stars": (
-                {k: np.array(v) for k, v in self.stars.snapshot().items()}
-                if self.sub is not None
-                else {}
-            ),
+            "gas": copy(_gas(p, prm, self.units, grav)),
+            "stars": copy(_collisionless(self.stars, grav)) if self.sub is not None else {},
+            "dark_matter": copy(_collisionless(self.dm, grav)) if self.dm.n else {},
         }
 
 
@@ -442,6 +535,7 @@ def _write_snapshot(snap: dict, path: Path) -> Path:
         gas=snap["gas"],
         parameters=snap["parameters"],
         stars=snap["stars"] or None,
+        dark_matter=snap.get("dark_matter") or None,
     )
 
 
@@ -479,6 +573,7 @@ class SPHRun:
     diagnostics: xr.Dataset
     snapshots: list[dict]
     steps: int
+    dark_matter: Collisionless = dataclasses.field(default_factory=Collisionless)
 
 
 def run(
@@ -523,4 +618,6 @@ def run(
         progress=progress,
     )
     sim = result.simulation
-    return SPHRun(sim.particles, sim.stars, result.diagnostics, result.outputs, result.steps)
+    return SPHRun(
+        sim.particles, sim.stars, result.diagnostics, result.outputs, result.steps, sim.dm
+    )

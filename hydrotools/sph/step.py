@@ -17,6 +17,8 @@ v_sig,i = max_j (c_i + c_j - 3 min(w_ij, 0)).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba
 import numpy as np
 
@@ -26,6 +28,9 @@ from hydrotools.sph.density import cell_size_for, compute_density, large_H
 from hydrotools.sph.neighbours import CellGrid
 from hydrotools.sph.particles import Particles, SPHParams, wrap
 from hydrotools.sph.schemes.gadget2.hydro import specific_energy
+
+if TYPE_CHECKING:
+    from hydrotools.sph.gravity import Gravity
 
 
 def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
@@ -122,6 +127,11 @@ def compute_forces(
     """
     vel = p.vel if vel is None else vel
     thermal = p.thermal if thermal is None else thermal
+    if p.n == 0:  # a collisionless run: no gas
+        for name in ("rho", "P", "c", "dthermal", "v_sig", "n_ngb", "f_grad", "div_v", "balsara"):
+            setattr(p, name, np.zeros(0))
+        p.acc = np.zeros((0, 3))
+        return
     scheme = schemes.of(params)
     lo, length = domain(p, params)
     # decoupled wind particles neither count as neighbours nor feel the gas (their density is
@@ -185,12 +195,14 @@ def courant_step(p: Particles, params: SPHParams) -> float:
     return float(np.min(dt)) if dt.size else np.inf
 
 
-def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid:
+def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid | None:
     """Move every particle by v dt, predict rho and H from the continuity equation
     (d ln rho/dt = -div v, H ~ rho^(-1/d), the change capped at 20% in H per drift) so the
     density solve starts near its answer, and keep the particles in cell order; returns the
-    cells (:func:`sort_by_cell`)."""
+    cells (:func:`sort_by_cell`; None without gas)."""
     p.pos = p.pos + p.vel * dt
+    if p.n == 0:
+        return None
     wrap(p.pos, params)
     growth = np.clip(p.div_v * dt, -0.2 * params.dim, 0.2 * params.dim)
     p.rho = p.rho * np.exp(-growth)
@@ -198,20 +210,32 @@ def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid:
     return sort_by_cell(p, params)
 
 
-def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
+def kdk_step(p: Particles, params: SPHParams, dt: float, gravity: Gravity | None = None) -> None:
     """Advance the particles by one kick-drift-kick step of length ``dt`` (in place).
 
-    Requires forces at the current state (:func:`compute_forces`).
+    Requires forces at the current state (:func:`compute_forces`, and with ``gravity`` its
+    :meth:`~hydrotools.sph.gravity.Gravity.forces`). With ``gravity`` the collisionless sets
+    it holds take the same kicks and drift, and every particle gets new gravitational forces
+    at the drifted positions.
     """
     half = 0.5 * dt
     p.vel = p.vel + p.acc * half
     p.thermal = p.thermal + p.dthermal * half
+    others = [] if gravity is None else gravity.collisionless
+    for s in others:
+        s.vel = s.vel + s.acc * half
     grid = drift(p, params, dt)
+    for s in others:
+        s.drift(dt, params)
     vel_pred = p.vel + p.acc * half
     thermal_pred = p.thermal + p.dthermal * half
     compute_forces(p, params, vel_pred, thermal_pred, grid=grid)
+    if gravity is not None:
+        gravity.forces(p)
     p.vel = p.vel + p.acc * half
     p.thermal = p.thermal + p.dthermal * half
+    for s in others:
+        s.vel = s.vel + s.acc * half
     p.time += dt
 
 

@@ -69,7 +69,7 @@ from hydrotools.sfr.sh03 import (
 from hydrotools.sfr.winds import wind_launch_probability, wind_speed
 from hydrotools.sph import schemes
 from hydrotools.sph.config import PhysicsConfig
-from hydrotools.sph.particles import DECOUPLED_UNTIL, Particles, SPHParams, wrap
+from hydrotools.sph.particles import DECOUPLED_UNTIL, Collisionless, Particles, SPHParams
 from hydrotools.units import UnitSystem
 
 _JIT = {"cache": True, "nogil": True}
@@ -152,54 +152,33 @@ def cooling_times(u, rho, table, params, lookup, out_T, out_tcool):
 
 
 @dataclasses.dataclass
-class Stars:
-    """Star particles (GADGET's PartType4), struct of arrays in internal units."""
+class Stars(Collisionless):
+    """Star particles (GADGET's PartType4), internal units: a :class:`Collisionless` set
+    (they feel and source gravity when it is on) with their formation times."""
 
-    pos: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
-    vel: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
-    mass: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
-    ids: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     formation_time: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
-
-    @property
-    def n(self) -> int:
-        """Number of star particles."""
-        return self.mass.size
 
     def add(self, pos, vel, mass, ids, time: float) -> None:
         """Append new stars formed at ``time``."""
-        self.pos = np.concatenate([self.pos, pos])
-        self.vel = np.concatenate([self.vel, vel])
-        self.mass = np.concatenate([self.mass, mass])
-        self.ids = np.concatenate([self.ids, ids])
+        self.append(pos, vel, mass, ids)
         self.formation_time = np.concatenate([self.formation_time, np.full(len(mass), time)])
-
-    def drift(self, dt: float, params: SPHParams) -> None:
-        """x += v dt (no forces act on stars in these boxes), wrapped into a periodic box."""
-        self.pos = self.pos + self.vel * dt
-        wrap(self.pos, params)
 
     def snapshot(self) -> dict[str, np.ndarray]:
         """PartType4 datasets."""
-        return {
-            "Coordinates": self.pos,
-            "Velocities": self.vel,
-            "Masses": self.mass,
-            "ParticleIDs": self.ids.astype(np.uint64),
-            "StellarFormationTime": self.formation_time,
-        }
+        return {**super().snapshot(), "StellarFormationTime": self.formation_time}
 
     @classmethod
     def from_snapshot(cls, group: dict[str, np.ndarray]) -> Stars:
         """Stars from a snapshot's PartType4 (empty when it has none)."""
         if not group:
             return cls()
+        base = Collisionless.from_snapshot(group)
         return cls(
-            np.array(group["Coordinates"], dtype=float).reshape(-1, 3),
-            np.array(group["Velocities"], dtype=float).reshape(-1, 3),
-            np.array(group["Masses"], dtype=float),
-            np.array(group["ParticleIDs"], dtype=np.int64),
-            np.array(group["StellarFormationTime"], dtype=float),
+            base.pos,
+            base.vel,
+            base.mass,
+            base.ids,
+            formation_time=np.array(group["StellarFormationTime"], dtype=float),
         )
 
 

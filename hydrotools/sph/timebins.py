@@ -31,6 +31,7 @@ is with global steps, which stay the default.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -39,8 +40,11 @@ from hydrotools.errors import ConvergenceError
 from hydrotools.sph import schemes
 from hydrotools.sph.density import CHUNK
 from hydrotools.sph.neighbours import ROWS, CellGrid, neighbour_ranges, separation
-from hydrotools.sph.particles import Particles, SPHParams
+from hydrotools.sph.particles import Collisionless, Particles, SPHParams
 from hydrotools.sph.step import cell_grid, compute_forces, drift
+
+if TYPE_CHECKING:
+    from hydrotools.sph.gravity import Gravity
 
 #: ticks per interval are 2^MAX_BIN
 MAX_BIN = 40
@@ -117,17 +121,28 @@ def woken_neighbours(cells, pos, H, bins, targets, limit, first, woken):
             )
 
 
-def _courant_bins(p: Particles, prm: SPHParams, idx: np.ndarray, span: float) -> np.ndarray:
-    """Smallest bins b with span / 2^b <= the scheme's time step for the particles ``idx``."""
+def _courant_bins(
+    p: Particles, prm: SPHParams, idx: np.ndarray, span: float, gravity: Gravity | None = None
+) -> np.ndarray:
+    """Smallest bins b with span / 2^b <= the scheme's time step for the particles ``idx``
+    (and, with ``gravity``, at most their gravitational time step)."""
     dt = schemes.of(prm).time_step(p, prm, idx)
-    b = np.ceil(np.log2(span / dt)).astype(np.int64)
+    if gravity is not None:
+        dt = np.minimum(dt, gravity.time_steps(p, "gas", idx))
+    return _bins_of(dt, span, p.ids[idx])
+
+
+def _bins_of(dt: np.ndarray, span: float, ids: np.ndarray) -> np.ndarray:
+    """Smallest bins b with span / 2^b <= dt (0 for dt >= span)."""
+    with np.errstate(divide="ignore"):
+        b = np.ceil(np.log2(span / dt))
     if np.any(b > MAX_BIN):
-        k = idx[int(np.argmax(b))]
+        k = int(np.argmax(b))
         raise ConvergenceError(
-            f"particle {p.ids[k]} needs a step of {float(dt.min())!r}, below 2^-{MAX_BIN} of "
+            f"particle {ids[k]} needs a step of {float(dt[k])!r}, below 2^-{MAX_BIN} of "
             "the output interval"
         )
-    return np.maximum(b, 0)
+    return np.maximum(b, 0).astype(np.int64)
 
 
 def _align(b: np.ndarray, now: int) -> np.ndarray:
@@ -174,6 +189,7 @@ def advance(
     t_end: float,
     on_step: Callable[[float], None] | None = None,
     max_steps: int = 10**7,
+    gravity: Gravity | None = None,
 ) -> int:
     """Advance synchronised particles (forces current, at ``p.time``) to ``t_end`` with
     individual steps; all particles are synchronised again at the end.
@@ -189,6 +205,11 @@ def advance(
         got new forces in it.
     max_steps : int
         Bound on the system steps.
+    gravity : Gravity, optional
+        Self-gravity and external potentials (:mod:`hydrotools.sph.gravity`, forces
+        current): the active gas and collisionless particles get new gravitational forces,
+        the gas's bins follow the gravitational time step too, and the collisionless sets
+        step in bins of their own (their gravitational step; no limiter).
 
     Returns
     -------
@@ -199,23 +220,30 @@ def advance(
     span = t_end - t0
     tick = span / 2.0**MAX_BIN
     every = np.arange(p.n)
-    p.extra[TIME_BIN] = _courant_bins(p, prm, every, span)
-    _limit(p, prm, every, p.extra[TIME_BIN])
+    p.extra[TIME_BIN] = _courant_bins(p, prm, every, span, gravity)
+    if p.n:
+        _limit(p, prm, every, p.extra[TIME_BIN])
     p.extra[STEP_START] = np.zeros(p.n, dtype=np.int64)
     _kick(p, p.extra[TIME_BIN], every, tick, 0.5)
+    others = [] if gravity is None else list(gravity.sets.items())
+    for name, s in others:
+        s.extra[TIME_BIN] = _bins_of(gravity.time_steps(s, name), span, s.ids)
+        s.extra[STEP_START] = np.zeros(s.n, dtype=np.int64)
+        _kick_collisionless(s, np.arange(s.n), tick, 0.5)
     now = 0
     steps = 0
     total = 1 << MAX_BIN
     while now < total:
-        ends = _ends(p)
-        nxt = int(ends.min())
+        nxt = min(int(_ends(x).min()) for x in [p, *(s for _, s in others)] if x.n)
         dt_sys = (nxt - now) * tick
         grid = drift(p, prm, dt_sys)
+        for _, s in others:
+            s.drift(dt_sys, prm)
         now = nxt
         p.time = t0 + now * tick if now < total else t_end
         ends = _ends(p)
         active = np.nonzero(ends == now)[0]
-        updated = _close_and_reopen(p, prm, active, now, tick, span, ends, grid)
+        updated = _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity)
         steps += 1
         if on_step is not None:
             on_step(dt_sys, updated)
@@ -224,9 +252,15 @@ def advance(
     return steps
 
 
-def _ends(p: Particles) -> np.ndarray:
+def _ends(p: Particles | Collisionless) -> np.ndarray:
     """The tick at which each particle's current step ends."""
     return p.extra[STEP_START] + (1 << (MAX_BIN - p.extra[TIME_BIN]))
+
+
+def _kick_collisionless(s: Collisionless, idx: np.ndarray, tick: float, frac: float) -> None:
+    """Half kicks (frac 0.5) of the rows ``idx`` of a collisionless set over their steps."""
+    dt = (2.0 ** (MAX_BIN - s.extra[TIME_BIN][idx])) * tick * frac
+    s.vel[idx] += s.acc[idx] * dt[:, None]
 
 
 def _kick(p: Particles, bins: np.ndarray, idx: np.ndarray, tick: float, frac: float) -> None:
@@ -257,17 +291,32 @@ def _predict(vel, acc, thermal, dthermal, step_start, time_bin, now, tick, out_v
         out_thermal[i] = thermal[i] + dthermal[i] * lag
 
 
-def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
+def _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity=None) -> int:
     """Forces, closing and opening kicks of the active particles at the tick ``now`` (and of
-    the neighbours the limiter wakes; ``grid``: the cells of the positions); returns how many
-    particles got new forces."""
-    vel, thermal = _predicted(p, now, tick)
-    compute_forces(p, prm, vel, thermal, active=active, grid=grid)
+    the neighbours the limiter wakes; ``grid``: the cells of the positions; ``gravity``: the
+    collisionless sets step with them); returns how many particles got new forces."""
+    if active.size:
+        vel, thermal = _predicted(p, now, tick)
+        compute_forces(p, prm, vel, thermal, active=active, grid=grid)
+    others = [] if gravity is None else list(gravity.sets.items())
+    due = [np.nonzero(_ends(s) == now)[0] for _, s in others]
+    if gravity is not None:
+        gravity.forces(p, active, due)
+    for (_, s), idx in zip(others, due, strict=True):
+        _kick_collisionless(s, idx, tick, 0.5)  # closing half kick
+    n_coll = sum(idx.size for idx in due)
     time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
     _kick(p, time_bin[active], active, tick, 0.5)  # closing half kick
     if now == 1 << MAX_BIN:
-        return active.size
-    bins = _align(_courant_bins(p, prm, active, span), now)
+        return active.size + n_coll
+    for (name, s), idx in zip(others, due, strict=True):
+        dt = gravity.time_steps(s, name, idx)
+        s.extra[TIME_BIN][idx] = _align(_bins_of(dt, span, s.ids[idx]), now)
+        s.extra[STEP_START][idx] = now
+        _kick_collisionless(s, idx, tick, 0.5)  # opening half kick of the next step
+    if not active.size:
+        return n_coll
+    bins = _align(_courant_bins(p, prm, active, span, gravity), now)
     wake = _limit(p, prm, active, bins, grid)
     bins = _align(bins, now)
     time_bin[active] = bins
@@ -275,7 +324,7 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
     _kick(p, bins, active, tick, 0.5)  # opening half kick of the next step
     woken = np.nonzero(wake & (ends > now))[0]
     if not woken.size:
-        return active.size
+        return active.size + n_coll
     # cut the woken particles' steps short at `now`: take back the part of the opening kick
     # beyond `now`, then close and reopen them like the active ones
     done = (now - step_start[woken]) * tick
@@ -288,12 +337,14 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid) -> int:
     vel[woken] = p.vel[woken] + p.acc[woken] * lag[:, None]
     thermal[woken] = p.thermal[woken] + p.dthermal[woken] * lag
     compute_forces(p, prm, vel, thermal, active=woken, grid=grid)
+    if gravity is not None:
+        gravity.forces(p, woken, [np.zeros(0, dtype=np.int64) for _ in others])
     p.vel[woken] += p.acc[woken] * (0.5 * done)[:, None]
     p.thermal[woken] += p.dthermal[woken] * 0.5 * done
-    bins_w = _courant_bins(p, prm, woken, span)
+    bins_w = _courant_bins(p, prm, woken, span, gravity)
     _limit(p, prm, woken, bins_w, grid)  # at least the waking neighbour's bin - LIMIT
     bins_w = _align(bins_w, now)
     time_bin[woken] = bins_w
     step_start[woken] = now
     _kick(p, bins_w, woken, tick, 0.5)
-    return active.size + woken.size
+    return active.size + woken.size + n_coll

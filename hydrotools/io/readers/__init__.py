@@ -149,8 +149,8 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
     dict
         ``time``, ``box`` (3,) in the file's length unit, ``periodic``, ``dim``, ``units``
         (the three cgs factors), ``parameters`` (hydrotools' run parameters; empty for other
-        codes' files), ``gas`` and ``stars`` (PartType0 and PartType4: GADGET-4 name ->
-        array in the file's units and dtype; empty when absent).
+        codes' files), ``gas``, ``dark_matter`` and ``stars`` (PartType0, 1 and 4: GADGET-4
+        name -> array in the file's units and dtype; empty when absent).
     """
     snap = open_snapshot(path)
     m = snap.meta
@@ -163,4 +163,5 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
         "parameters": m.parameters if m.code == "hydrotools" else {},
         "gas": snap.load(0),
         "stars": snap.load(4),
+        "dark_matter": snap.load(1),
     }

@@ -13,7 +13,8 @@ swiftsimio-style readers expect, plus hydrotools' attributes (read by
 * ``PartType0``: ``Coordinates``, ``Velocities``, ``Masses``, ``ParticleIDs``,
   ``InternalEnergy``, ``Density``, ``SmoothingLength`` (the kernel support radius, GADGET's
   convention), ``Entropy`` (A = P / rho^gamma), ``Pressure`` — float64, so a restart continues
-  bit for bit; ``PartType4`` the stars when the run forms them. No per-dataset unit attributes:
+  bit for bit; ``PartType1`` the dark matter of a gravity run, ``PartType4`` the stars when the
+  run forms them. No per-dataset unit attributes:
   every field is in the run's unit system (GADGET's table of dimensions).
 
 :func:`add_to_copy` writes a copy of any code's single-file snapshot with per-particle results
@@ -51,6 +52,7 @@ def write_snapshot(
     gas: dict[str, np.ndarray],
     parameters: dict[str, Any],
     stars: dict[str, np.ndarray] | None = None,
+    dark_matter: dict[str, np.ndarray] | None = None,
 ) -> Path:
     """Write one snapshot atomically.
 
@@ -72,14 +74,17 @@ def write_snapshot(
     stars : dict of str to numpy.ndarray, optional
         PartType4 datasets (Coordinates, Velocities, Masses, ParticleIDs,
         StellarFormationTime); written (possibly empty) when given.
+    dark_matter : dict of str to numpy.ndarray, optional
+        PartType1 datasets (Coordinates, Velocities, Masses, ParticleIDs); written when given.
     """
     path = Path(path)
     n = len(gas["Masses"])
     n_star = 0 if stars is None else len(stars["Masses"])
+    n_dm = 0 if dark_matter is None else len(dark_matter["Masses"])
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             h = f.create_group("Header")
-            counts = np.array([n, 0, 0, 0, n_star, 0], dtype=np.uint64)
+            counts = np.array([n, n_dm, 0, 0, n_star, 0], dtype=np.uint64)
             h.attrs["NumPart_ThisFile"] = counts
             h.attrs["NumPart_Total"] = counts
             h.attrs["NumPart_Total_HighWord"] = np.zeros(6, dtype=np.uint32)
@@ -115,10 +120,11 @@ def write_snapshot(
             g = f.create_group("PartType0")
             for name, arr in gas.items():
                 g.create_dataset(name, data=arr)
-            if stars is not None:
-                g4 = f.create_group("PartType4")
-                for name, arr in stars.items():
-                    g4.create_dataset(name, data=arr)
+            for ptype, group in ((1, dark_matter), (4, stars)):
+                if group is not None:
+                    g_k = f.create_group(f"PartType{ptype}")
+                    for name, arr in group.items():
+                        g_k.create_dataset(name, data=arr)
     return path
 
 

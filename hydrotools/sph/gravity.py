@@ -1,0 +1,188 @@
+"""Gravity in SPH runs: the one face between :mod:`hydrotools.sph` and
+:mod:`hydrotools.gravity` (as :mod:`hydrotools.sph.subgrid` is to cooling and star formation).
+
+:class:`Gravity` gathers the gas (:class:`~hydrotools.sph.particles.Particles`) and the
+collisionless sets (dark matter and stars, :class:`~hydrotools.sph.particles.Collisionless`)
+into one source set, asks :func:`hydrotools.gravity.accelerations` for the accelerations and
+potentials of the particles that need new forces (``targets``), adds the external potential
+(:mod:`hydrotools.gravity.external`) and hands the results back:
+
+* gas: the gravitational acceleration is added to ``Particles.acc`` (which the hydrodynamic
+  force loop has just written for the same particles), and kept in ``extra`` under
+  :data:`GRAV_ACC` beside the potentials :data:`POTENTIAL` (self-gravity) and
+  :data:`EXTERNAL_POTENTIAL`, so that the KDK leapfrog of :mod:`hydrotools.sph.step` and
+  :mod:`hydrotools.sph.timebins` kicks gas with the sum and no SPH loop changes;
+* collisionless sets: ``acc`` and the same two potentials in their ``extra``.
+
+The potential energy is ``1/2 sum m phi_self + sum m phi_ext`` (each pair once; a particle's
+own softened self-energy left out, a constant). The gravitational time step is GADGET's
+(Springel 2005, eq. 34), dt = sqrt(2 eta epsilon / |a|) with epsilon the particle type's
+Plummer-equivalent softening and a its total acceleration (gas: hydrodynamic plus
+gravitational, as GADGET-2's ``get_timestep``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hydrotools.gravity import Solver, accelerations
+from hydrotools.gravity.external import KINDS, external_field
+from hydrotools.sph.config import GravityConfig
+from hydrotools.sph.particles import Collisionless, Particles, SPHParams
+from hydrotools.units import UnitSystem
+
+#: the :attr:`extra` entries gravity keeps per particle: the gas's gravitational acceleration
+#: (N, 3) and, in every set, the self-gravity and external potentials (N,)
+GRAV_ACC = "grav_acc"
+POTENTIAL = "potential"
+EXTERNAL_POTENTIAL = "external_potential"
+
+
+class Gravity:
+    """Self-gravity and the external potential of one run.
+
+    Parameters
+    ----------
+    cfg : GravityConfig
+        The run's ``gravity:`` section (enabled).
+    units : UnitSystem
+        The run's units (G when ``cfg.G`` is 0).
+    prm : SPHParams
+        The box: periodic boxes are passed on to the solver, the external potential sits at
+        the box centre.
+    sets : dict of str to Collisionless
+        The collisionless sets by :data:`hydrotools.sph.config.PARTICLE_TYPES` name
+        (``dark_matter``, ``stars``), held by reference: their contents may change.
+    """
+
+    def __init__(
+        self,
+        cfg: GravityConfig,
+        units: UnitSystem,
+        prm: SPHParams,
+        sets: dict[str, Collisionless],
+    ) -> None:
+        self.cfg = cfg
+        self.G = cfg.constant(units)
+        self.box = float(prm.length[0]) if prm.periodic else None
+        self.centre = 0.5 * prm.length
+        self.sets = sets
+        self.settings = {f.name: getattr(cfg.solver, f.name) for f in dataclasses.fields(Solver)}
+        ext = cfg.external
+        self.external = (KINDS[ext.kind], ext.mass, ext.scale_radius, ext.softening)
+
+    @property
+    def collisionless(self) -> list[Collisionless]:
+        """The collisionless sets, in the order the source set stacks them after the gas."""
+        return list(self.sets.values())
+
+    def _softenings(self, p: Particles) -> np.ndarray:
+        eps = [np.full(p.n, self.cfg.softening_of("gas"))]
+        eps += [np.full(s.n, self.cfg.softening_of(name)) for name, s in self.sets.items()]
+        return np.concatenate(eps)
+
+    def forces(
+        self,
+        p: Particles,
+        gas: np.ndarray | None = None,
+        others: list[np.ndarray] | None = None,
+    ) -> None:
+        """New gravitational forces of the gas particles ``gas`` and of the rows ``others``
+        (one index array per collisionless set) of the other sets; all of them when None.
+
+        ``p.acc`` of those gas particles must hold their new hydrodynamic accelerations
+        (:func:`hydrotools.sph.step.compute_forces`): the gravitational ones are added.
+        """
+        sets = [p, *self.collisionless]
+        if gas is None:
+            gas = np.arange(p.n)
+        if others is None:
+            others = [np.arange(s.n) for s in sets[1:]]
+        picks = [np.asarray(gas, dtype=np.int64), *(np.asarray(o, np.int64) for o in others)]
+        for s in sets:
+            self._ensure(s)
+        n_targets = sum(t.size for t in picks)
+        acc = np.zeros((n_targets, 3))
+        pot = np.zeros(n_targets)
+        offsets = np.cumsum([0] + [s.n for s in sets])
+        idx = np.concatenate([o + t for o, t in zip(offsets[:-1], picks, strict=True)])
+        if self.cfg.self_gravity and n_targets:
+            pos = np.concatenate([s.pos for s in sets])
+            mass = np.concatenate([s.mass for s in sets])
+            old = None
+            if self.cfg.solver.opening == "relative":
+                old = np.concatenate([self._grav_acc(s) for s in sets])
+                old = old if np.any(old) else None  # geometric until a first force exists
+            settings = {k: v for k, v in self.settings.items() if k != "method"}
+            f = accelerations(
+                pos,
+                mass,
+                self._softenings(p),
+                G=self.G,
+                box=self.box,
+                method=self.settings["method"],
+                targets=idx,
+                old_acc=old,
+                **settings,
+            )
+            acc, pot = f.acc, f.pot
+        ext_acc = np.zeros((n_targets, 3))
+        ext_pot = np.zeros(n_targets)
+        kind, m_ext, a_ext, eps_ext = self.external
+        if kind and n_targets:
+            where = np.concatenate([s.pos[t] for s, t in zip(sets, picks, strict=True)])
+            c, G = self.centre, self.G
+            external_field(where, c, kind, m_ext, a_ext, eps_ext, G, ext_acc, ext_pot)
+        start = 0
+        for s, t in zip(sets, picks, strict=True):
+            stop = start + t.size
+            a = acc[start:stop] + ext_acc[start:stop]
+            s.extra[POTENTIAL][t] = pot[start:stop]
+            s.extra[EXTERNAL_POTENTIAL][t] = ext_pot[start:stop]
+            if s is p:
+                p.extra[GRAV_ACC][t] = a
+                p.acc[t] += a
+            else:
+                s.acc[t] = a
+            start = stop
+
+    @staticmethod
+    def _grav_acc(s: Particles | Collisionless) -> np.ndarray:
+        return s.extra[GRAV_ACC] if isinstance(s, Particles) else s.acc
+
+    @staticmethod
+    def _ensure(s: Particles | Collisionless) -> None:
+        """Create gravity's entries of ``s.extra`` (zeros) when the set has none yet."""
+        if POTENTIAL not in s.extra:
+            s.extra[POTENTIAL] = np.zeros(s.n)
+            s.extra[EXTERNAL_POTENTIAL] = np.zeros(s.n)
+        if isinstance(s, Particles) and GRAV_ACC not in s.extra:
+            s.extra[GRAV_ACC] = np.zeros((s.n, 3))
+
+    def time_steps(self, s: Particles | Collisionless, ptype: str, idx=None) -> np.ndarray:
+        """GADGET's dt = sqrt(2 eta epsilon / |a|) of the rows ``idx`` of a set (all when
+        None; inf where a = 0), with its total acceleration ``s.acc``."""
+        acc = s.acc if idx is None else s.acc[idx]
+        a = np.sqrt((acc * acc).sum(axis=1))
+        eps = self.cfg.softening_of(ptype)
+        if eps <= 0.0:  # external potential alone: no softening scale (the Courant step rules)
+            return np.full(a.size, np.inf)
+        with np.errstate(divide="ignore"):
+            return np.sqrt(2.0 * self.cfg.eta * eps / a)
+
+    def min_time_step(self, p: Particles) -> float:
+        """The smallest gravitational time step of every particle (the global step)."""
+        dt = [self.time_steps(p, "gas"), *(self.time_steps(s, k) for k, s in self.sets.items())]
+        dt = np.concatenate(dt)
+        return float(dt.min()) if dt.size else np.inf
+
+    def potential_energy(self, p: Particles) -> float:
+        """1/2 sum m phi_self + sum m phi_ext over every set."""
+        e = 0.0
+        for s in [p, *self.collisionless]:
+            if s.n and POTENTIAL in s.extra:
+                e += 0.5 * float(np.dot(s.mass, s.extra[POTENTIAL]))
+                e += float(np.dot(s.mass, s.extra[EXTERNAL_POTENTIAL]))
+        return e
