@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -206,13 +207,14 @@ def evrard_energy(G: float) -> float:
 def plummer(n: int, params: SPHParams, G: float = 1.0, seed: int = 1) -> Collisionless:
     """A Plummer sphere in equilibrium: ``n`` equal-mass collisionless particles, total mass
     1 and energy -1/4 (Henon's units when G = 1: scale radius a = 3 pi / 16, virial radius 1,
-    crossing time 2 sqrt(2)), centred in the box, centre of mass at rest.
+    crossing time 2 sqrt(2)), centred in the box, its centre of mass at rest.
 
     Sampled as Aarseth, Henon & Wielen (1974): r = a (X^(-2/3) - 1)^(-1/2) from the cumulative
     mass fraction X (here stratified: X_i = (i + U_i) / n, one per mass shell, which removes
     the sampling noise of the Lagrangian radii), the speed v = q v_esc(r),
     v_esc = sqrt(2 G M) (r^2 + a^2)^(-1/4), with q drawn by rejection from the distribution
-    function's g(q) = q^2 (1 - q^2)^(7/2), and isotropic directions for both.
+    function's g(q) = q^2 (1 - q^2)^(7/2), and isotropic directions for both; the speeds
+    then scaled by one factor to the model's kinetic energy G M^2 / 4.
     """
     rng = np.random.default_rng(seed)
     M = 1.0
@@ -229,8 +231,13 @@ def plummer(n: int, params: SPHParams, G: float = 1.0, seed: int = 1) -> Collisi
     v = q * np.sqrt(2.0 * G * M) * (r * r + a * a) ** (-0.25)
     pos = r[:, None] * _isotropic(rng, n)
     vel = v[:, None] * _isotropic(rng, n)
-    pos -= pos.mean(axis=0)
-    vel -= vel.mean(axis=0)
+    vel -= vel.mean(axis=0)  # the centre of mass at rest (the few far tail particles would
+    # move a recentred sphere by ~1e-2 a at 2e4 particles: the sphere's centre stays put)
+    # the sample's kinetic energy scatters by ~1/sqrt(n) about the model's 3 pi G M^2 / (64 a)
+    # = G / 4, which leaves it out of virial equilibrium by as much (2% at 2048): scale the
+    # speeds to the model's
+    kin = 0.5 * (M / n) * float((vel * vel).sum())
+    vel *= math.sqrt(0.25 * G * M * M / kin)
     return Collisionless(
         pos + 0.5 * params.length, vel, np.full(n, M / n), np.arange(1, n + 1, dtype=np.int64)
     )

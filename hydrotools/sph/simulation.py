@@ -482,7 +482,7 @@ class SPHSimulation:
             self.steps += 1
             if self.steps > cfg.max_steps:
                 raise ConvergenceError(f"more than max_steps = {cfg.max_steps} steps")
-            on_step(self._row(dt, p.n))
+            on_step(self._row(dt, p.n + self.dm.n + (self.stars.n if self.gravity else 0)))
 
     def _subgrid(self, dt: float) -> None:
         """Cooling and star formation over the step, added to the running totals."""
