@@ -222,8 +222,7 @@ def plummer_drift(snapshots, cfg) -> np.ndarray:
     r0 = lagrangian_radii(dm0.pos, dm0.mass)
     return np.array(
         [
-            lagrangian_radii(s["dark_matter"]["Coordinates"], s["dark_matter"]["Masses"]) / r0
-            - 1
+            lagrangian_radii(s["dark_matter"]["Coordinates"], s["dark_matter"]["Masses"]) / r0 - 1
             for s in snapshots
         ]
     )
