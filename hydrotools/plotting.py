@@ -211,6 +211,45 @@ def plot_sph_profiles(result: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
+def plot_evrard(result: dict, path: Path) -> Path:
+    """The Evrard collapse: energies against time, and the radial density and entropy
+    profiles at the snapshot's time, beside the reference run when it has one
+    (:func:`hydrotools.sph.diagnostics.compare_evrard`)."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    runs = [("", "-", result.get("n_particles"))]
+    if "reference_profiles" in result:
+        runs.append(("reference_", "--", result.get("reference_n_particles")))
+    colours = {"kinetic": "C0", "thermal": "C3", "potential": "C2", "total": "k"}
+    for prefix, style, n in runs:
+        e = result.get(f"{prefix}energies")
+        if e is not None:
+            for k, c in colours.items():
+                label = k if prefix == "" else None
+                axes[0].plot(e["time"], e[k], style, color=c, lw=1.2, label=label)
+        prof = result[f"{prefix}profiles"]
+        for ax, q in zip(axes[1:], ("rho", "entropy"), strict=True):
+            ax.loglog(prof["r"], prof[q], style, marker=".", label=f"N = {n}")
+    axes[0].axvline(result["time"], color="0.6", lw=0.8)
+    axes[0].set_xlabel("t")
+    axes[0].set_ylabel("energy")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(
+        f"max |E - E0| / |E0| = {result['energy_error']:.2g}; thermal peak at "
+        f"t = {result['thermal_peak_time']:.2f}",
+        fontsize=9,
+    )
+    for ax, name in zip(axes[1:], ("density", "entropy P / rho^gamma"), strict=True):
+        ax.set_xlabel("r")
+        ax.set_ylabel(name)
+        ax.legend(fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes[:1]:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"Evrard collapse: profiles at t = {result['time']:g}", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def plot_box(ds: xr.Dataset, reference: xr.Dataset | None, checks: dict, path: Path) -> Path:
     """A subgrid test box against its stand-alone model.
 

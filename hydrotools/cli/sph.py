@@ -68,12 +68,25 @@ def run_cmd(config_path, output, overrides, resume, force):
     default=None,
     help="Write a profile plot (PNG).",
 )
+@click.option(
+    "--against",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="evrard: a snapshot of a run of another resolution at the same time.",
+)
 @click.option("--force", is_flag=True, help="Overwrite the plot if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
-def compare_cmd(snapshot, problem, output, force, as_json):
-    """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
+def compare_cmd(snapshot, problem, output, against, force, as_json):
+    """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P; for
+    evrard, the energies of its run (diagnostics.nc beside it) and its profiles beside the
+    run of --against."""
     if output is not None:
         check_output(output, force)
+    if problem == "evrard":
+        _compare_evrard(snapshot, against, output, as_json)
+        return
+    if against is not None:
+        raise InputError("--against is for --problem evrard (the others have exact solutions)")
     result = compare(read_snapshot(snapshot), problem)
     figures = summary(result)
     if as_json:
@@ -91,6 +104,35 @@ def compare_cmd(snapshot, problem, output, force, as_json):
 
         plot_sph_profiles(result, output)
         click.echo(f"wrote {output}", err=as_json)  # keep stdout pure JSON with --json
+
+
+def _run_files(snapshot: Path) -> tuple[dict, object]:
+    """A snapshot and the diagnostics of its run (diagnostics.nc in the same folder)."""
+    from hydrotools.io.datasets import open_dataset
+
+    diag = snapshot.parent / "diagnostics.nc"
+    if not diag.is_file():
+        raise InputError(f"{diag} does not exist: evrard compares a run's snapshot in its folder")
+    return read_snapshot(snapshot), open_dataset(diag)
+
+
+def _compare_evrard(snapshot: Path, against: Path | None, output: Path | None, as_json: bool):
+    from hydrotools.sph.diagnostics import compare_evrard
+
+    snap, diag = _run_files(snapshot)
+    ref, ref_diag = _run_files(against) if against is not None else (None, None)
+    result = compare_evrard(snap, diag, ref, ref_diag)
+    figures = summary(result)
+    if as_json:
+        click.echo(json.dumps(figures, indent=2))
+    else:
+        for k, v in figures.items():
+            click.echo(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
+    if output is not None:
+        from hydrotools.plotting import plot_evrard
+
+        plot_evrard(result, output)
+        click.echo(f"wrote {output}", err=as_json)
 
 
 @sph.command("plot-box")

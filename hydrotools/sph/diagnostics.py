@@ -1,4 +1,5 @@
-"""Snapshots against the exact solutions: profiles and L1 norms for Sod, Sedov and Gresho."""
+"""Snapshots against the exact solutions: profiles and L1 norms for Sod, Sedov and Gresho;
+the Evrard collapse against a run of another resolution (:func:`compare_evrard`)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,18 @@ from typing import Any
 import numpy as np
 
 from hydrotools.errors import InputError
+import xarray as xr
+
 from hydrotools.exact import SedovSolution, gresho_state, solve_riemann
 
-PROBLEMS = ("sod", "sedov", "gresho")
+#: the problems of :func:`compare` (exact solutions) and of :func:`compare_evrard`
+PROBLEMS = ("sod", "sedov", "gresho", "evrard")
+EXACT = ("sod", "sedov", "gresho")
+
+#: Evrard profiles: log-spaced radial bins (in units of the initial radius R = 1), and the
+#: range over which two resolutions are compared
+EVRARD_BINS = np.logspace(-2.0, 0.3, 24)
+EVRARD_RANGE = (0.03, 1.0)
 
 
 def _gamma(snap: dict[str, Any]) -> float:
@@ -23,8 +33,8 @@ def compare(snap: dict[str, Any], problem: str) -> dict[str, Any]:
     simulated and exact arrays, ``L1`` (per-particle mean absolute errors) and problem figures
     (Sod: shock position; Sedov: radius and value of the binned density peak).
     """
-    if problem not in PROBLEMS:
-        raise InputError(f"unknown problem {problem!r}; use one of {', '.join(PROBLEMS)}")
+    if problem not in EXACT:
+        raise InputError(f"unknown problem {problem!r}; use one of {', '.join(EXACT)}")
     g = snap["gas"]
     t = snap["time"]
     if t <= 0:
@@ -114,6 +124,111 @@ def compare(snap: dict[str, Any], problem: str) -> dict[str, Any]:
     return out
 
 
+def evrard_profiles(snap: dict[str, Any]) -> dict[str, np.ndarray]:
+    """Mass-weighted mean density and entropy A = P / rho^gamma of the gas in the radial bins
+    :data:`EVRARD_BINS` about its centre of mass (NaN in empty bins).
+
+    Returns ``r`` (the bins' mass-weighted mean radii), ``rho``, ``entropy``, ``count``.
+    """
+    g = snap["gas"]
+    pos = np.asarray(g["Coordinates"], float)
+    m = np.asarray(g["Masses"], float)
+    rho = np.asarray(g["Density"], float)
+    A = np.asarray(g["Pressure"], float) / rho ** _gamma(snap)
+    c = (m[:, None] * pos).sum(axis=0) / m.sum()
+    r = np.sqrt(((pos - c) ** 2).sum(axis=1))
+    k = np.digitize(r, EVRARD_BINS) - 1
+    ok = (k >= 0) & (k < EVRARD_BINS.size - 1)
+    n_bins = EVRARD_BINS.size - 1
+
+    def mean(q: np.ndarray) -> np.ndarray:
+        w = np.bincount(k[ok], weights=m[ok], minlength=n_bins)
+        s = np.bincount(k[ok], weights=(m * q)[ok], minlength=n_bins)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return s / w
+
+    return {
+        "r": mean(r),
+        "rho": mean(rho),
+        "entropy": mean(A),
+        "count": np.bincount(k[ok], minlength=n_bins),
+    }
+
+
+def compare_evrard(
+    snap: dict[str, Any],
+    diagnostics: xr.Dataset,
+    reference: dict[str, Any] | None = None,
+    reference_diagnostics: xr.Dataset | None = None,
+) -> dict[str, Any]:
+    """The Evrard collapse of one run, beside a run of another resolution when given.
+
+    Parameters
+    ----------
+    snap : dict
+        A snapshot of the run (e.g. at t = 0.8), as :func:`hydrotools.io.read_snapshot` gives.
+    diagnostics : xarray.Dataset
+        The run's ``diagnostics.nc`` (energies over time).
+    reference, reference_diagnostics : optional
+        The same of the other run (its snapshot at the same time).
+
+    Returns
+    -------
+    dict
+        ``profiles`` (and ``reference_profiles``) of :func:`evrard_profiles`, ``energies``
+        (and ``reference_energies``: time, kinetic, thermal, potential, total), the figures
+        ``energy_error`` (max |E - E0| / |E0|), ``thermal_peak_time`` and ``thermal_peak``,
+        ``n_particles``, and with a reference the mean |log10 ratio| of the two runs'
+        density and entropy profiles over :data:`EVRARD_RANGE` (``profile_difference_rho``,
+        ``profile_difference_entropy``).
+    """
+    t = float(snap["time"])
+    if "potential_energy" not in diagnostics:
+        raise InputError("the diagnostics have no potential_energy: not a run with gravity")
+    out: dict[str, Any] = {"problem": "evrard", "time": t, "gamma": _gamma(snap)}
+    out["n_particles"] = int(len(snap["gas"]["Masses"]))
+    out["profiles"] = evrard_profiles(snap)
+    out["energies"] = _energies(diagnostics)
+    out.update(_energy_figures(out["energies"]))
+    if reference is not None:
+        if not np.isclose(float(reference["time"]), t, rtol=1e-9):
+            raise InputError(
+                f"the reference snapshot is at t = {reference['time']:g}, this one at t = {t:g}"
+            )
+        out["reference_n_particles"] = int(len(reference["gas"]["Masses"]))
+        out["reference_profiles"] = ref = evrard_profiles(reference)
+        if reference_diagnostics is not None:
+            out["reference_energies"] = e = _energies(reference_diagnostics)
+            out.update({f"reference_{k}": v for k, v in _energy_figures(e).items()})
+        mine = out["profiles"]
+        r_lo, r_hi = EVRARD_RANGE
+        centres = np.sqrt(EVRARD_BINS[1:] * EVRARD_BINS[:-1])
+        sel = (centres > r_lo) & (centres < r_hi) & (mine["count"] > 0) & (ref["count"] > 0)
+        for q in ("rho", "entropy"):
+            out[f"profile_difference_{q}"] = float(
+                np.mean(np.abs(np.log10(mine[q][sel] / ref[q][sel])))
+            )
+    return out
+
+
+def _energies(ds: xr.Dataset) -> dict[str, np.ndarray]:
+    return {
+        "time": ds["time"].values,
+        **{k: ds[f"{k}_energy"].values for k in ("kinetic", "thermal", "potential", "total")},
+    }
+
+
+def _energy_figures(e: dict[str, np.ndarray]) -> dict[str, float]:
+    E = e["total"]
+    k = int(np.argmax(e["thermal"]))
+    return {
+        "energy_error": float(np.max(np.abs(E - E[0])) / abs(E[0])),
+        "thermal_peak_time": float(e["time"][k]),
+        "thermal_peak": float(e["thermal"][k]),
+        "t_end": float(e["time"][-1]),
+    }
+
+
 def summary(result: dict[str, Any]) -> dict[str, Any]:
     """The scalar figures of :func:`compare` (JSON-ready)."""
-    return {k: v for k, v in result.items() if not isinstance(v, np.ndarray | tuple)}
+    return {k: v for k, v in result.items() if not isinstance(v, np.ndarray | tuple | dict)}
