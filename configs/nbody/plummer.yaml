@@ -14,4 +14,5 @@ gravity:
   softening:
     dark_matter: 0.02
   solver:
-    method: direct
+    method: tree        # Barnes-Hut, theta = 0.5 (direct: every pair, the reference)
+    theta: 0.5

@@ -15,4 +15,5 @@ gravity:
   softening:
     gas: 0.02           # Plummer-equivalent, about the smallest smoothing length reached
   solver:
-    method: direct
+    method: tree        # Barnes-Hut, theta = 0.5 (direct: every pair, the reference)
+    theta: 0.5
