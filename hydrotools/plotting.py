@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+from matplotlib.ticker import NullFormatter
 import numpy as np
 import xarray as xr
 
@@ -239,6 +240,8 @@ def plot_evrard(result: dict, path: Path) -> Path:
         fontsize=9,
     )
     for ax, name in zip(axes[1:], ("density", "entropy P / rho^gamma"), strict=True):
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("r")
         ax.set_ylabel(name)
         ax.legend(fontsize=8)
