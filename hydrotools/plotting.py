@@ -11,9 +11,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-from matplotlib.ticker import NullFormatter
 import numpy as np
 import xarray as xr
+from matplotlib.ticker import NullFormatter
 
 from hydrotools.cooling.cooling import CHANNEL_NAMES
 from hydrotools.io import atomic_path

@@ -6,10 +6,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-
-from hydrotools.errors import InputError
 import xarray as xr
 
+from hydrotools.errors import InputError
 from hydrotools.exact import SedovSolution, gresho_state, solve_riemann
 
 #: the problems of :func:`compare` (exact solutions) and of :func:`compare_evrard`
@@ -186,7 +185,7 @@ def compare_evrard(
     if "potential_energy" not in diagnostics:
         raise InputError("the diagnostics have no potential_energy: not a run with gravity")
     out: dict[str, Any] = {"problem": "evrard", "time": t, "gamma": _gamma(snap)}
-    out["n_particles"] = int(len(snap["gas"]["Masses"]))
+    out["n_particles"] = len(snap["gas"]["Masses"])
     out["profiles"] = evrard_profiles(snap)
     out["energies"] = _energies(diagnostics)
     out.update(_energy_figures(out["energies"]))
@@ -195,7 +194,7 @@ def compare_evrard(
             raise InputError(
                 f"the reference snapshot is at t = {reference['time']:g}, this one at t = {t:g}"
             )
-        out["reference_n_particles"] = int(len(reference["gas"]["Masses"]))
+        out["reference_n_particles"] = len(reference["gas"]["Masses"])
         out["reference_profiles"] = ref = evrard_profiles(reference)
         if reference_diagnostics is not None:
             out["reference_energies"] = e = _energies(reference_diagnostics)
