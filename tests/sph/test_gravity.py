@@ -312,3 +312,30 @@ def test_evrard_restart_with_gravity_is_bit_for_bit(tmp_path):
         straight.diagnostics["potential_energy"].values,
         resumed.diagnostics["potential_energy"].values,
     )
+
+
+def test_sph_compare_evrard_plots_energies_and_profiles_beside_another_resolution(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from hydrotools.cli import main
+
+    for res in (8, 10):
+        run(_cfg(EVRARD, f"resolution={res}", "t_end=0.4", "n_snapshots=2"), tmp_path / f"r{res}")
+    png = tmp_path / "evrard.png"
+    args = ["sph", "compare", str(tmp_path / "r10" / "snapshot_001.hdf5"), "--problem", "evrard"]
+    against = ["--against", str(tmp_path / "r8" / "snapshot_001.hdf5")]
+    res = CliRunner().invoke(main, [*args, *against, "-o", str(png), "--json"])
+    assert res.exit_code == 0, res.output
+    figures = json.loads(res.stdout)
+    assert figures["time"] == pytest.approx(0.4)
+    assert figures["n_particles"] > figures["reference_n_particles"]
+    # both runs conserve energy to ~1e-4 by t = 0.4 (see above); their binned profiles differ
+    # by resolution only: mean |log10 ratio| well below 0.3 (a factor of 2)
+    assert figures["energy_error"] < 2e-3 and figures["reference_energy_error"] < 2e-3
+    assert 0 < figures["profile_difference_rho"] < 0.3
+    assert png.stat().st_size > 10_000
+    # the reference must be at the same time
+    bad = CliRunner().invoke(main, [*args, "--against", str(tmp_path / "r8" / "snapshot_000.hdf5")])
+    assert bad.exit_code == 2 and "t = 0.2" in bad.output
