@@ -50,9 +50,10 @@ def run_cmd(config_path, output, overrides, resume, force):
     with run_progress(f"sph {cfg.problem} {cfg.dim}-D", cfg.t_end) as progress:
         r = run(cfg, out, resume=resume, progress=progress, command=command_line())
     p = r.particles
+    dm = f", {r.dark_matter.n} dark matter" if r.dark_matter.n else ""
     click.echo(
         f"wrote {cfg.n_snapshots} snapshots and diagnostics.nc to {out} "
-        f"(t = {p.time:g}, {p.n} particles)"
+        f"(t = {p.time:g}, {p.n} particles{dm})"
     )
 
 

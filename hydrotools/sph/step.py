@@ -10,7 +10,9 @@ One step of length dt (GADGET-2's KDK):
     A = A_{n+1/2} + (dA/dt)_n dt/2
     v_{n+1}   = v_{n+1/2} + a_{n+1} dt/2, A_{n+1} = A_{n+1/2} + (dA/dt)_{n+1} dt/2
 
-(A is the scheme's thermal variable.) The time step is the scheme's: for GADGET-2 the Courant
+(A is the scheme's thermal variable; with gravity, a is the hydrodynamic plus gravitational
+acceleration, and the collisionless sets take the same kicks and drift:
+:mod:`hydrotools.sph.gravity`.) The time step is the scheme's: for GADGET-2 the Courant
 condition with the signal velocity (the seed's Delta t_CV), dt = C min_i H_i / v_sig,i,
 v_sig,i = max_j (c_i + c_j - 3 min(w_ij, 0)).
 """

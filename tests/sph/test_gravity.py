@@ -9,6 +9,7 @@ share.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -339,3 +340,46 @@ def test_sph_compare_evrard_plots_energies_and_profiles_beside_another_resolutio
     # the reference must be at the same time
     bad = CliRunner().invoke(main, [*args, "--against", str(tmp_path / "r8" / "snapshot_000.hdf5")])
     assert bad.exit_code == 2 and "t = 0.2" in bad.output
+
+
+def test_gravity_stacks_gas_dark_matter_and_stars_into_one_source_set():
+    """Forces of a mixed set through the coupling equal the direct sum of the stacked set
+    (softening per type), the external field added, for a subset of targets per set."""
+    from hydrotools.gravity import accelerations
+    from hydrotools.sph.subgrid import Stars
+
+    rng = np.random.default_rng(11)
+    prm = _prm()
+    p = ics.evrard(6, prm)
+    dm = Collisionless(
+        1.0 + rng.normal(size=(40, 3)), np.zeros((40, 3)), np.full(40, 0.01), np.arange(40)
+    )
+    stars = Stars()
+    stars.add(1.0 + rng.normal(size=(5, 3)), np.zeros((5, 3)), np.full(5, 0.02), np.arange(5), 0.0)
+    cfg = GravityConfig(
+        enabled=True,
+        G=2.0,
+        softening=Softening(gas=0.03, dark_matter=0.05, stars=0.01),
+        solver=dataclasses.replace(GravityConfig().solver, method="direct"),
+        external=ExternalPotential(kind="hernquist", mass=3.0, scale_radius=0.4),
+    )
+    grav = Gravity(cfg, UnitSystem(1.0, 1.0, 1.0), prm, {"dark_matter": dm, "stars": stars})
+    compute_forces(p, prm)
+    hydro = p.acc.copy()
+    picks = [np.array([0, 3, 7]), np.array([1, 39]), np.array([4])]
+    grav.forces(p, picks[0], picks[1:])
+    sets = [p, dm, stars]
+    pos = np.concatenate([s.pos for s in sets])
+    mass = np.concatenate([s.mass for s in sets])
+    eps = np.concatenate([np.full(s.n, e) for s, e in zip(sets, (0.03, 0.05, 0.01), strict=True)])
+    offsets = np.cumsum([0, p.n, dm.n])
+    ref = accelerations(pos, mass, eps, G=2.0, method="direct")
+    ext_a, ext_p = np.empty((pos.shape[0], 3)), np.empty(pos.shape[0])
+    external_field(pos, np.ones(3), KINDS["hernquist"], 3.0, 0.4, 0.0, 2.0, ext_a, ext_p)
+    got = [p.acc[picks[0]] - hydro[picks[0]], dm.acc[picks[1]], stars.acc[picks[2]]]
+    for s, t, o, a in zip(sets, picks, offsets, got, strict=True):
+        # the same kernel summed in the same order over the same pairs: round-off
+        np.testing.assert_allclose(a, ref.acc[o + t] + ext_a[o + t], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(s.extra["potential"][t], ref.pot[o + t], rtol=1e-12)
+        np.testing.assert_allclose(s.extra["external_potential"][t], ext_p[o + t], rtol=1e-12)
+    np.testing.assert_array_equal(dm.acc[0], 0.0)  # not a target: untouched
