@@ -227,6 +227,7 @@ def plot_evrard(result: dict, path: Path) -> Path:
             for k, c in colours.items():
                 label = k if prefix == "" else None
                 axes[0].plot(e["time"], e[k], style, color=c, lw=1.2, label=label)
+            axes[0].plot([], [], style, color="0.5", label=f"N = {n}")
         prof = result[f"{prefix}profiles"]
         for ax, q in zip(axes[1:], ("rho", "entropy"), strict=True):
             ax.loglog(prof["r"], prof[q], style, marker=".", label=f"N = {n}")
