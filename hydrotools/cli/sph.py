@@ -60,7 +60,10 @@ def run_cmd(config_path, output, overrides, resume, force):
 @sph.command("compare")
 @click.argument("snapshot", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
-    "--problem", type=click.Choice(PROBLEMS), required=True, help="Exact solution to compare with."
+    "--problem",
+    type=click.Choice(PROBLEMS),
+    required=True,
+    help="Exact solution to compare with (evrard: the run's energies, and --against).",
 )
 @click.option(
     "-o",
