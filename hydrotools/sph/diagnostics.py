@@ -230,4 +230,10 @@ def _energy_figures(e: dict[str, np.ndarray]) -> dict[str, float]:
 
 def summary(result: dict[str, Any]) -> dict[str, Any]:
     """The scalar figures of :func:`compare` (JSON-ready)."""
-    return {k: v for k, v in result.items() if not isinstance(v, np.ndarray | tuple | dict)}
+
+    def scalar(v: Any) -> bool:
+        if isinstance(v, dict):  # the L1 norms stay; evrard's profiles and energies go
+            return not any(isinstance(x, np.ndarray) for x in v.values())
+        return not isinstance(v, np.ndarray | tuple)
+
+    return {k: v for k, v in result.items() if scalar(v)}
