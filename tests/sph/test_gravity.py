@@ -2,9 +2,9 @@
 external potentials against their analytic forms, circular orbits through the KDK step, and
 small Plummer and Evrard runs (the issue's sizes are in ``test_gravity_slow.py``).
 
-Cost on 2 cores, numba cache warm: about 40 s in all (the Evrard runs dominate); a cold
-cache adds the compilation of the SPH and individual-step kernels that the other SPH tests
-share.
+Cost on 2 cores, numba cache warm: 12 s in all at load 2.5 (2.5 min at load 15; the
+Plummer run and the CLI calls dominate); a cold cache adds the compilation of the tree and of
+the SPH and individual-step kernels that the other SPH tests share.
 """
 
 from __future__ import annotations

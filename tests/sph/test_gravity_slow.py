@@ -1,7 +1,8 @@
 """The issue's gravity runs at full size (``make test-slow``): a Plummer sphere of 16,384
 particles over five crossing times and the Evrard collapse at 11,536 particles to t = 3.
 
-Cost: about 10 min on 2 loaded cores for the two (the Barnes-Hut tree at theta = 0.5).
+Cost: the same runs through ``sph run`` took 35 min (Plummer) and 60 min (Evrard) of wall
+time on 2 cores at load 10-19, one thread each (the Barnes-Hut tree at theta = 0.5).
 """
 
 from __future__ import annotations
