@@ -1,8 +1,8 @@
 """The issue's gravity runs at full size (``make test-slow``): a Plummer sphere of 16,384
 particles over five crossing times and the Evrard collapse at 11,536 particles to t = 3.
 
-Cost: the same runs through ``sph run`` took 35 min (Plummer) and 60 min (Evrard) of wall
-time on 2 cores at load 10-19, one thread each (the Barnes-Hut tree at theta = 0.5).
+Cost (the Barnes-Hut tree at theta = 0.5): 330 s (Plummer) and 460 s (Evrard) on 2 threads
+at load 3; the same runs through ``sph run`` took 35 and 60 min on one thread at load 10-19.
 """
 
 from __future__ import annotations
