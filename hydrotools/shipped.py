@@ -1,6 +1,6 @@
 """The configs shipped with hydrotools, found by name.
 
-They are package data (``hydrotools/configs/``: ``sph/*.yaml``, ``grid/*.yaml``,
+They are package data (``hydrotools/configs/``: ``sph/*.yaml``, ``nbody/*.yaml``, ``grid/*.yaml``,
 ``cooling.yaml``, ``sh03.yaml``), so an installed hydrotools has them; the ``configs/`` folder
 of a checkout links to the same files, which the pipeline and the README's commands read.
 Each file's header comment begins with its one-line description. This module imports nothing heavy:
@@ -18,7 +18,13 @@ from hydrotools.errors import InputError
 SHIPPED = Path(__file__).parent / "configs"
 
 #: Run configs by kind: the folder under SHIPPED and the command that runs one by name.
-RUN_KINDS = {"sph": "hydrotools sph run {name}", "grid": "hydrotools grid run {name}"}
+RUN_KINDS = {
+    "sph": "hydrotools sph run {name}",
+    "nbody": "hydrotools sph run {name}",  # collisionless set-ups, run by the SPH engine
+    "grid": "hydrotools grid run {name}",
+}
+#: the folders a run command's name is looked up in
+SEARCHED = {"sph": ("sph", "nbody"), "grid": ("grid",)}
 
 #: The command defaults' files (what ``--config NAME`` finds) and a command that reads each.
 DEFAULTS = {
@@ -81,16 +87,18 @@ def _named(arg: Path) -> str | None:
 
 def find_config(arg: Path, kind: str | None = None) -> Path:
     """The config file ``arg``: the path if it exists, else the shipped config of that name
-    (of ``kind``, ``"sph"`` or ``"grid"``; None: the commands' defaults files such as
-    ``cooling``, ``sh03``); an ``InputError`` naming both places when it is neither."""
+    (of ``kind``: ``"sph"``, the SPH and N-body set-ups, or ``"grid"``; None: the commands'
+    defaults files such as ``cooling``, ``sh03``); an ``InputError`` naming both places when it
+    is neither."""
     if arg.is_file():
         return arg
     name = _named(arg)
-    folder = SHIPPED / kind if kind is not None else SHIPPED
-    shipped = folder / f"{name}.yaml" if name else None
-    if shipped is not None and shipped.is_file():
-        return shipped
-    names = sorted(p.stem for p in folder.glob("*.yaml"))
+    folders = [SHIPPED / f for f in SEARCHED[kind]] if kind is not None else [SHIPPED]
+    for folder in folders:
+        shipped = folder / f"{name}.yaml" if name else None
+        if shipped is not None and shipped.is_file():
+            return shipped
+    names = sorted(p.stem for folder in folders for p in folder.glob("*.yaml"))
     what = f"shipped {kind} config" if kind else "shipped config"
     raise InputError(
         f"config file {arg} does not exist, and no {what} has that name "

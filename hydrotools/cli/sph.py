@@ -20,7 +20,7 @@ from hydrotools.shipped import find_config
 
 #: the exact solutions of ``sph compare`` (:data:`hydrotools.sph.diagnostics.PROBLEMS`, named
 #: here so that --help need not import the solvers; a test checks that the two agree)
-PROBLEMS = ("sod", "sedov", "gresho")
+PROBLEMS = ("sod", "sedov", "gresho", "evrard")
 
 
 @click.group(cls=HydrotoolsGroup)
@@ -67,9 +67,10 @@ def run_cmd(config_path, output, overrides, resume, force):
     with run_progress(label, cfg.t_end, snapshot_times(cfg)) as progress:
         r = run(cfg, out, resume=resume, progress=progress, command=command_line())
     p = r.particles
+    dm = f", {r.dark_matter.n} dark matter" if r.dark_matter.n else ""
     click.echo(
         f"wrote {cfg.n_snapshots} snapshots and diagnostics.nc to {out} "
-        f"(t = {p.time:g}, {p.n} particles)"
+        f"(t = {p.time:g}, {p.n} particles{dm})"
     )
 
 
@@ -79,22 +80,36 @@ def run_cmd(config_path, output, overrides, resume, force):
     "--problem",
     type=click.Choice(PROBLEMS),
     default=None,
-    help="Exact solution to compare with (default: the problem stored in the snapshot).",
+    help="Exact solution to compare with (evrard: the run's energies, and --against; "
+    "default: the problem stored in the snapshot).",
 )
 @png_option("the profiles against the exact solution", deprecated=("-o", "--output"))
+@click.option(
+    "--against",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="evrard: a snapshot of a run of another resolution at the same time.",
+)
 @click.option("--force", is_flag=True, help="Overwrite the figure if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
-def compare_cmd(snapshot, problem, png, force, as_json):
-    """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P."""
+def compare_cmd(snapshot, problem, png, against, force, as_json):
+    """Profiles of SNAPSHOT against the exact solution, with L1 norms of rho, v and P; for
+    evrard, the energies of its run (diagnostics.nc beside it) and its profiles beside the
+    run of --against."""
     from hydrotools.io import check_not_input, check_output, read_snapshot
     from hydrotools.sph.diagnostics import compare, summary
 
     if png is not None:
         check_output(png, force)
-    check_not_input([png], [snapshot])
+    check_not_input([png], [snapshot] + ([against] if against is not None else []))
     snap = read_snapshot(snapshot)
     if problem is None:
         problem = snapshot_problem(snap, snapshot)
+    if problem == "evrard":
+        _compare_evrard(snapshot, against, png, as_json)
+        return
+    if against is not None:
+        raise InputError("--against is for --problem evrard (the others have exact solutions)")
     result = compare(snap, problem)
     figures = summary(result)
     if as_json:
@@ -126,6 +141,36 @@ def snapshot_problem(snap: dict, path: Path) -> str:
         else "it stores no hydrotools problem"
     )
     raise InputError(f"{path}: {why}; pass --problem ({', '.join(PROBLEMS)})")
+
+
+def _run_files(snapshot: Path) -> tuple[dict, object]:
+    """A snapshot and the diagnostics of its run (diagnostics.nc in the same folder)."""
+    from hydrotools.io import read_snapshot
+    from hydrotools.io.datasets import open_dataset
+
+    diag = snapshot.parent / "diagnostics.nc"
+    if not diag.is_file():
+        raise InputError(f"{diag} does not exist: evrard compares a run's snapshot in its folder")
+    return read_snapshot(snapshot), open_dataset(diag)
+
+
+def _compare_evrard(snapshot: Path, against: Path | None, output: Path | None, as_json: bool):
+    from hydrotools.sph.diagnostics import compare_evrard, summary
+
+    snap, diag = _run_files(snapshot)
+    ref, ref_diag = _run_files(against) if against is not None else (None, None)
+    result = compare_evrard(snap, diag, ref, ref_diag)
+    figures = summary(result)
+    if as_json:
+        click.echo(json.dumps(figures, indent=2))
+    else:
+        for k, v in figures.items():
+            click.echo(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
+    if output is not None:
+        from hydrotools.plotting import plot_evrard
+
+        plot_evrard(result, output)
+        click.echo(f"wrote {output}", err=as_json)
 
 
 @sph.command("plot-box")

@@ -10,12 +10,16 @@ One step of length dt (GADGET-2's KDK):
     A = A_{n+1/2} + (dA/dt)_n dt/2
     v_{n+1}   = v_{n+1/2} + a_{n+1} dt/2, A_{n+1} = A_{n+1/2} + (dA/dt)_{n+1} dt/2
 
-(A is the scheme's thermal variable.) The time step is the scheme's: for GADGET-2 the Courant
+(A is the scheme's thermal variable; with gravity, a is the hydrodynamic plus gravitational
+acceleration, and the collisionless sets take the same kicks and drift:
+:mod:`hydrotools.sph.gravity`.) The time step is the scheme's: for GADGET-2 the Courant
 condition with the signal velocity (the seed's Delta t_CV), dt = C min_i H_i / v_sig,i,
 v_sig,i = max_j (c_i + c_j - 3 min(w_ij, 0)).
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -26,6 +30,9 @@ from hydrotools.sph.density import cell_size_for, compute_density, large_H
 from hydrotools.sph.neighbours import CellGrid
 from hydrotools.sph.particles import Particles, SPHParams, wrap
 from hydrotools.sph.schemes.gadget2.hydro import specific_energy
+
+if TYPE_CHECKING:
+    from hydrotools.sph.gravity import Gravity
 
 
 def domain(p: Particles, params: SPHParams) -> tuple[np.ndarray, np.ndarray]:
@@ -122,6 +129,11 @@ def compute_forces(
     """
     vel = p.vel if vel is None else vel
     thermal = p.thermal if thermal is None else thermal
+    if p.n == 0:  # a collisionless run: no gas
+        for name in ("rho", "P", "c", "dthermal", "v_sig", "n_ngb", "f_grad", "div_v", "balsara"):
+            setattr(p, name, np.zeros(0))
+        p.acc = np.zeros((0, 3))
+        return
     scheme = schemes.of(params)
     lo, length = domain(p, params)
     # decoupled wind particles neither count as neighbours nor feel the gas (their density is
@@ -185,12 +197,14 @@ def courant_step(p: Particles, params: SPHParams) -> float:
     return float(np.min(dt)) if dt.size else np.inf
 
 
-def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid:
+def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid | None:
     """Move every particle by v dt, predict rho and H from the continuity equation
     (d ln rho/dt = -div v, H ~ rho^(-1/d), the change capped at 20% in H per drift) so the
     density solve starts near its answer, and keep the particles in cell order; returns the
-    cells (:func:`sort_by_cell`)."""
+    cells (:func:`sort_by_cell`; None without gas)."""
     p.pos = p.pos + p.vel * dt
+    if p.n == 0:
+        return None
     wrap(p.pos, params)
     growth = np.clip(p.div_v * dt, -0.2 * params.dim, 0.2 * params.dim)
     p.rho = p.rho * np.exp(-growth)
@@ -198,20 +212,32 @@ def drift(p: Particles, params: SPHParams, dt: float) -> CellGrid:
     return sort_by_cell(p, params)
 
 
-def kdk_step(p: Particles, params: SPHParams, dt: float) -> None:
+def kdk_step(p: Particles, params: SPHParams, dt: float, gravity: Gravity | None = None) -> None:
     """Advance the particles by one kick-drift-kick step of length ``dt`` (in place).
 
-    Requires forces at the current state (:func:`compute_forces`).
+    Requires forces at the current state (:func:`compute_forces`, and with ``gravity`` its
+    :meth:`~hydrotools.sph.gravity.Gravity.forces`). With ``gravity`` the collisionless sets
+    it holds take the same kicks and drift, and every particle gets new gravitational forces
+    at the drifted positions.
     """
     half = 0.5 * dt
     p.vel = p.vel + p.acc * half
     p.thermal = p.thermal + p.dthermal * half
+    others = [] if gravity is None else gravity.collisionless
+    for s in others:
+        s.vel = s.vel + s.acc * half
     grid = drift(p, params, dt)
+    for s in others:
+        s.drift(dt, params)
     vel_pred = p.vel + p.acc * half
     thermal_pred = p.thermal + p.dthermal * half
     compute_forces(p, params, vel_pred, thermal_pred, grid=grid)
+    if gravity is not None:
+        gravity.forces(p)
     p.vel = p.vel + p.acc * half
     p.thermal = p.thermal + p.dthermal * half
+    for s in others:
+        s.vel = s.vel + s.acc * half
     p.time += dt
 
 

@@ -157,8 +157,9 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
         ``time``, ``box`` (3,) in the file's length unit, ``periodic``, ``dim``, ``units``
         (the three cgs factors), ``parameters`` (hydrotools' run parameters; empty for other
         codes' files), ``kernel_gamma`` (stored smoothing length -> support radius H: 1 for
-        the GADGET dialect, gamma_K for SWIFT's layout), ``gas`` and ``stars`` (PartType0 and
-        PartType4: GADGET-4 name -> array in the file's units and dtype; empty when absent).
+        the GADGET dialect, gamma_K for SWIFT's layout), ``gas``, ``dark_matter`` and ``stars``
+        (PartType0, 1 and 4: GADGET-4 name -> array in the file's units and dtype; empty when
+        absent).
     """
     snap = open_snapshot(path)
     m = snap.meta
@@ -172,4 +173,5 @@ def read_snapshot(path: str | Path) -> dict[str, Any]:
         "kernel_gamma": m.kernel_gamma,
         "gas": snap.load(0),
         "stars": snap.load(4),
+        "dark_matter": snap.load(1),
     }
