@@ -21,11 +21,10 @@ What maps (GADGET-4 226f62e, ``documentation/04_config-options.md``, ``05_parame
   (``HYDROGEN_MASSFRAC``), has no SH03 winds, switches the UV background and Compton cooling
   off in non-comoving runs, and turns whole gas particles into stars.
 
-Gravity: the run's config has no ``gravity:`` section yet; when it does, :func:`_gravity`
-is the one place to add ``SELFGRAVITY``, ``PMGRID`` and the softening classes
-(``SofteningComovingClass<k>``, ``SofteningMaxPhysClass<k>``, ``SofteningClassOfPartType<t>``)
-from it; the ICs already carry every particle type :func:`~hydrotools.export.setup.start_state`
-returns.
+Gravity: :func:`_gravity` maps the ``gravity:`` section (``SELFGRAVITY``, ``PMGRID``, the
+softening classes ``SofteningComovingClass<k>``, ``SofteningMaxPhysClass<k>``,
+``SofteningClassOfPartType<t>``, the opening criterion); the ICs carry every particle type
+:func:`~hydrotools.export.setup.start_state` returns (dark matter as PartType1).
 """
 
 from __future__ import annotations
@@ -399,27 +398,137 @@ def _subgrid(cfg: SPHRunConfig, items: list[Item], prm: dict, opts: list, unit_t
         )
 
 
+#: GADGET-4's particle type of each of our particle sets
+PART_TYPE = {"gas": 0, "dark_matter": 1, "stars": 4}
+
+
 def _gravity(cfg: SPHRunConfig, box: np.ndarray, items: list[Item], prm: dict, opts: list) -> None:
-    """Self-gravity: off until SPH configs have a ``gravity:`` section. Then add here
-    ``SELFGRAVITY``, ``PMGRID=<n>`` (TreePM, periodic), ``NSOFTCLASSES`` and the softenings of
-    each particle type from it. GADGET-4 registers the softening parameters in every build,
-    so they are written now with a placeholder that no force uses."""
-    n = 1  # softening classes (NSOFTCLASSES)
-    spacing = float(np.prod(box[: cfg.dim]) / max(1, cfg.resolution**cfg.dim)) ** (1 / cfg.dim)
-    for k in range(n):
-        prm[f"SofteningComovingClass{k}"] = spacing / 40.0
-        prm[f"SofteningMaxPhysClass{k}"] = spacing / 40.0
+    """Self-gravity (``gravity:``): SELFGRAVITY, the softening classes of each particle type
+    (GADGET-4's spline of support 2.8 epsilon is ours), the opening criterion, ErrTolIntAccuracy
+    and, for TreePM, PMGRID (ASMTH, RCUT when not GADGET's defaults). Without gravity the
+    softenings are written as placeholders: GADGET-4 registers them in every build."""
+    add = items.append
+    g = cfg.gravity
+    if not g.enabled:
+        spacing = float(np.prod(box[: cfg.dim]) / max(1, cfg.resolution**cfg.dim)) ** (1 / cfg.dim)
+        prm["SofteningComovingClass0"] = spacing / 40.0
+        prm["SofteningMaxPhysClass0"] = spacing / 40.0
+        for t in range(N_TYPES):
+            prm[f"SofteningClassOfPartType{t}"] = 0
+        add(
+            Item(
+                "(gravity)",
+                "off",
+                "no SELFGRAVITY",
+                EXACT,
+                "softenings written as placeholders (unused without SELFGRAVITY)",
+            )
+        )
+        return
+    sv = g.solver
+    if not cfg.periodic:
+        opts.remove("PERIODIC")
+        add(Item("problem (boundaries)", "isolated", "no PERIODIC (open boundaries)", EXACT))
+    if g.self_gravity:
+        opts.append("SELFGRAVITY")
+        add(Item("gravity.self_gravity", "true", "SELFGRAVITY", EXACT))
+    else:
+        add(
+            Item(
+                "gravity.self_gravity",
+                "false",
+                "(none)",
+                NONE,
+                "GADGET-4 has no external-only gravity for general potentials",
+            )
+        )
+    if g.external.kind != "none":
+        add(
+            Item(
+                "gravity.external",
+                g.external.kind,
+                "(none)",
+                NONE,
+                "GADGET-4's public code offers only EXTERNALGRAVITY_STATICHQ (its own static "
+                "Hernquist halo, compile-time parameters); not mapped",
+            )
+        )
+    types = cfg.particle_types()
+    eps = sorted({g.softening_of(t) for t in types})
+    opts[opts.index("NSOFTCLASSES=1")] = f"NSOFTCLASSES={len(eps)}"
+    for k, e in enumerate(eps):
+        prm[f"SofteningComovingClass{k}"] = e
+        prm[f"SofteningMaxPhysClass{k}"] = e
     for t in range(N_TYPES):
         prm[f"SofteningClassOfPartType{t}"] = 0
-    items.append(
+    for name in types:
+        prm[f"SofteningClassOfPartType{PART_TYPE[name]}"] = eps.index(g.softening_of(name))
+    add(
         Item(
-            "(gravity)",
-            "off",
-            "no SELFGRAVITY",
+            "gravity.softening",
+            ", ".join(f"{t} {g.softening_of(t):g}" for t in types),
+            "SofteningComovingClass<k> = SofteningMaxPhysClass<k>, SofteningClassOfPartType<t>",
             EXACT,
-            "softenings written as placeholders (unused without SELFGRAVITY)",
+            "Plummer-equivalent epsilon, spline support 2.8 epsilon in both codes",
         )
     )
+    prm["ErrTolIntAccuracy"] = g.eta
+    add(Item("gravity.eta", f"{g.eta:g}", f"ErrTolIntAccuracy {g.eta:g}", EXACT))
+    if g.G > 0.0:
+        prm["GravityConstantInternal"] = g.G
+    add(
+        Item(
+            "gravity.G",
+            f"{g.G:g}" if g.G > 0.0 else "from the units",
+            f"GravityConstantInternal {g.G:g}",
+            EXACT,
+        )
+    )
+    prm["ErrTolTheta"] = sv.theta
+    prm["ErrTolForceAcc"] = sv.err_tol_force
+    if sv.opening == "geometric":
+        prm["TypeOfOpeningCriterion"] = 0
+        crit = f"TypeOfOpeningCriterion 0, ErrTolTheta {sv.theta:g}"
+    else:
+        prm["TypeOfOpeningCriterion"] = 1
+        crit = f"TypeOfOpeningCriterion 1, ErrTolForceAcc {sv.err_tol_force:g}"
+    opts.append("MULTIPOLE_ORDER=3")
+    add(
+        Item(
+            "gravity.solver.opening",
+            sv.opening,
+            crit + ", MULTIPOLE_ORDER=3",
+            APPROXIMATE,
+            "the same criterion and multipoles up to the quadrupole; GADGET-4's own tree walk",
+        )
+    )
+    if sv.method == "direct":
+        opts.append("ALLOW_DIRECT_SUMMATION")
+        add(
+            Item(
+                "gravity.solver.method",
+                "direct",
+                "tree (ALLOW_DIRECT_SUMMATION sums directly only for few active particles)",
+                APPROXIMATE,
+            )
+        )
+    elif sv.method == "treepm":
+        opts.append(f"PMGRID={sv.mesh}")
+        if abs(sv.asmth - 1.25) > 1e-12:
+            opts.append(f"ASMTH={sv.asmth:g}")
+        if abs(sv.rcut - 4.5) > 1e-12:
+            opts.append(f"RCUT={sv.rcut:g}")
+        add(
+            Item(
+                "gravity.solver.method",
+                "treepm",
+                f"PMGRID={sv.mesh}, ASMTH {sv.asmth:g}, RCUT {sv.rcut:g}",
+                EXACT if sv.assignment == "cic" else APPROXIMATE,
+                "" if sv.assignment == "cic" else "GADGET-4's mesh assignment is CIC, ours TSC",
+            )
+        )
+    else:
+        add(Item("gravity.solver.method", "tree", "tree (no PMGRID)", EXACT))
 
 
 def param_text(prm: dict[str, object]) -> str:

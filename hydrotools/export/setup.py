@@ -50,8 +50,12 @@ class StartState:
 
     @property
     def n_gas(self) -> int:
-        return len(self.parts[0]["Masses"])
+        """Gas particles (0 in a collisionless set-up)."""
+        return len(self.parts[0]["Masses"]) if 0 in self.parts else 0
 
+
+#: the datasets of dark matter and stars in exported initial conditions
+COLLISIONLESS_FIELDS = ("Coordinates", "Velocities", "Masses", "ParticleIDs")
 
 GAS_FIELDS = (
     "Coordinates",
@@ -71,9 +75,12 @@ def start_state(cfg: SPHRunConfig) -> StartState:
 
     sim = SPHSimulation(cfg)
     out = sim.output()
-    parts = {0: {k: out["gas"][k] for k in GAS_FIELDS}}
-    if out["stars"] and len(out["stars"]["Masses"]):
-        parts[4] = out["stars"]
+    parts = {}
+    if len(out["gas"]["Masses"]):
+        parts[0] = {k: out["gas"][k] for k in GAS_FIELDS}
+    for ptype, name in ((1, "dark_matter"), (4, "stars")):
+        if out.get(name) and len(out[name]["Masses"]):
+            parts[ptype] = {k: out[name][k] for k in COLLISIONLESS_FIELDS}
     return StartState(cfg, out["box"], out["dim"], out["units"], parts, describe(cfg))
 
 

@@ -20,9 +20,8 @@ What maps (SWIFT 8a8f0d79):
   non-cosmological runs take the z = 0 tables;
 * star formation: SWIFT has no SH03 multiphase model, no SH03 winds and no Katz96 scheme.
 
-Gravity: SPH configs have no ``gravity:`` yet; :func:`_gravity` is where ``--enable-...``
-self-gravity, ``Gravity:`` (``eta``, ``MAC``, ``theta_cr``, ``comoving_baryon_softening``,
-``max_physical_baryon_softening``, the DM softenings, ``mesh_side_length``) go once it has.
+Gravity: :func:`_gravity` maps the ``gravity:`` section to ``Gravity:`` (``eta``, ``MAC``,
+``theta_cr``, the baryon and DM softenings, ``mesh_side_length``) and ``--self-gravity``.
 """
 
 from __future__ import annotations
@@ -350,9 +349,81 @@ def _subgrid(cfg: SPHRunConfig, items: list[Item], params: dict, opts: list[str]
 
 
 def _gravity(cfg: SPHRunConfig, items: list[Item], params: dict, opts: list[str]) -> None:
-    """Self-gravity: off until SPH configs have a ``gravity:`` section; then add the
-    ``Gravity:`` section and run SWIFT with ``--self-gravity`` here."""
-    items.append(Item("(gravity)", "off", "swift --hydro (no --self-gravity)", EXACT))
+    """Self-gravity (``gravity:``): the ``Gravity:`` section (eta, the opening criterion, the
+    softenings of baryons and dark matter, TreePM's mesh), ``PhysicalConstants:G`` when the
+    run sets G, open boundaries; SWIFT runs with ``--self-gravity`` (:func:`run_flags`)."""
+    add = items.append
+    g = cfg.gravity
+    if not g.enabled:
+        add(Item("(gravity)", "off", "swift --hydro (no --self-gravity)", EXACT))
+        return
+    sv = g.solver
+    if not cfg.periodic:
+        params["InitialConditions"]["periodic"] = 0
+        add(Item("problem (boundaries)", "isolated", "InitialConditions:periodic 0", EXACT))
+    if not g.self_gravity:
+        add(Item("gravity.self_gravity", "false", "(none)", NONE, "--self-gravity is all or none"))
+    if g.external.kind != "none":
+        add(
+            Item(
+                "gravity.external",
+                g.external.kind,
+                "(none)",
+                NONE,
+                "SWIFT has --with-ext-potential=point-mass|hernquist|nfw with parameters of "
+                "its own; not mapped",
+            )
+        )
+    grav: dict = {"eta": g.eta, "theta_cr": sv.theta}
+    if sv.opening == "geometric":
+        grav["MAC"] = "geometric"
+    else:
+        grav.update(MAC="adaptive", epsilon_fmm=sv.err_tol_force)
+    types = cfg.particle_types()
+    baryons = sorted({g.softening_of(t) for t in types if t != "dark_matter"})
+    if baryons:
+        grav["comoving_baryon_softening"] = baryons[0]
+        grav["max_physical_baryon_softening"] = baryons[0]
+    if "dark_matter" in types:
+        grav["comoving_DM_softening"] = g.softening_of("dark_matter")
+        grav["max_physical_DM_softening"] = g.softening_of("dark_matter")
+    if cfg.periodic:
+        grav.update(mesh_side_length=sv.mesh, a_smooth=sv.asmth, r_cut_max=sv.rcut)
+    params["Gravity"] = grav
+    add(Item("gravity.eta", f"{g.eta:g}", f"Gravity:eta {g.eta:g}", EXACT))
+    add(
+        Item(
+            "gravity.softening",
+            ", ".join(f"{t} {g.softening_of(t):g}" for t in types),
+            "Gravity:comoving_/max_physical_ baryon and DM softenings",
+            APPROXIMATE if len(baryons) <= 1 else NONE,
+            "the same Plummer-equivalent epsilon, softened with SWIFT's Wendland C2, not GADGET's "
+            "spline" + ("" if len(baryons) <= 1 else "; SWIFT has one baryon softening"),
+        )
+    )
+    add(
+        Item(
+            "gravity.solver",
+            f"{sv.method}, {sv.opening}, theta {sv.theta:g}",
+            f"Gravity:MAC {grav['MAC']}, theta_cr {sv.theta:g}"
+            + (f", mesh_side_length {sv.mesh}" if cfg.periodic else ""),
+            APPROXIMATE,
+            "SWIFT's fast multipole method with its own MAC, not a Barnes-Hut tree",
+        )
+    )
+    if g.G > 0.0:
+        params["PhysicalConstants"] = {"G": g.G}
+        add(Item("gravity.G", f"{g.G:g}", f"PhysicalConstants:G {g.G:g}", EXACT))
+
+
+def run_flags(cfg: SPHRunConfig) -> str:
+    """The flags of the swift command line the set-up needs."""
+    flags = "--hydro" if cfg.particle_types() != ("dark_matter",) else ""
+    if cfg.physics.cooling != "off":
+        flags += " --cooling"
+    if cfg.gravity.enabled:
+        flags += " --self-gravity"
+    return flags.strip()
 
 
 def export(
@@ -396,7 +467,7 @@ def export(
     files.append(
         write_text(out / "configure.sh", f'#!/bin/sh\n{configure} "$@"\n', executable=True)
     )
-    flags = "--hydro" + (" --cooling" if cfg.physics.cooling != "off" else "")
+    flags = run_flags(cfg)
     if cfg.physics.cooling != "off":
         gas = cfg.physics.gas
         files += write_eagle_tables(
