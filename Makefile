@@ -40,6 +40,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_grid.py
 	$(BIN)/python benchmarks/bench_threads.py
 	$(BIN)/python benchmarks/bench_post.py
+	$(BIN)/python benchmarks/bench_gravity.py
 
 ## validation: rewrite docs/VALIDATION.md from fresh runs (a few minutes; VALIDATION_FLAGS=--full
 ## adds the large runs)
