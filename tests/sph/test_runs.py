@@ -158,7 +158,9 @@ def test_compare_without_problem_needs_one_the_snapshot_names(tmp_path):
     --problem instead of guessing."""
     r = cli("sph", "compare", shared_file("swift_sedov16_t0.05.hdf5"))
     assert r.exit_code == 2
-    assert "it stores no hydrotools problem; pass --problem (sod, sedov, gresho)" in r.output
+    assert (
+        "it stores no hydrotools problem; pass --problem (sod, sedov, gresho, evrard)" in r.output
+    )
     assert (
         cli(
             "sph", "compare", shared_file("swift_sedov16_t0.05.hdf5"), "--problem", "sedov"
