@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import xarray as xr
 
@@ -64,27 +66,52 @@ def evolve_parcel(
     t, u_out, T_out = rec[:n].T
     eq = model.equilibrium(nH, T_out)
     net = model.net_cooling(nH, T_out)
-    time = ("time", t / YEAR, {"long_name": "time since the start", "units": "yr"})
-    ds = xr.Dataset(
-        {
-            "T": ("time", T_out, {"long_name": "temperature", "units": "K"}),
-            "u": ("time", u_out, {"long_name": "specific internal energy", "units": "erg g^-1"}),
-            "net_cooling": (
-                "time",
-                net,
-                {"long_name": "net cooling rate Lambda_net", "units": "erg s^-1 cm^-3"},
-            ),
-            "x_e": ("time", eq["x_e"], {"long_name": "n_e / n_H", "units": "1"}),
-            "mu": ("time", eq["mu"], {"long_name": "mean molecular weight", "units": "1"}),
-            "n_H": ((), nH, {"long_name": "hydrogen number density", "units": "cm^-3"}),
-            "rho": ((), rho, {"long_name": "gas density", "units": "g cm^-3"}),
-        },
-        coords={"time": time},
-    )
-    ds.attrs.update(
+    extra = {
+        "net_cooling": (
+            "time",
+            net,
+            {"long_name": "net cooling rate Lambda_net", "units": "erg s^-1 cm^-3"},
+        ),
+        "x_e": ("time", eq["x_e"], {"long_name": "n_e / n_H", "units": "1"}),
+        "mu": ("time", eq["mu"], {"long_name": "mean molecular weight", "units": "1"}),
+    }
+    return _parcel_dataset(
+        model,
+        nH,
+        rho,
+        t,
+        T_out,
+        u_out,
+        extra,
         title="Isochoric cooling of a gas parcel (backward Euler)",
         steps=int(steps),
         step_fraction=step_fraction,
+    )
+
+
+def _parcel_dataset(
+    model: CoolingModel,
+    nH: float,
+    rho: float,
+    t: np.ndarray,
+    T: np.ndarray,
+    u: np.ndarray,
+    extra: dict,
+    **attrs: Any,
+) -> xr.Dataset:
+    """A parcel's Dataset over ``time`` [yr]: T, u, the ``extra`` variables, n_H and rho, with
+    ``attrs`` and the model's UV background, redshift and X."""
+    data = {
+        "T": ("time", T, {"long_name": "temperature", "units": "K"}),
+        "u": ("time", u, {"long_name": "specific internal energy", "units": "erg g^-1"}),
+        **extra,
+        "n_H": ((), nH, {"long_name": "hydrogen number density", "units": "cm^-3"}),
+        "rho": ((), rho, {"long_name": "gas density", "units": "g cm^-3"}),
+    }
+    time = ("time", t / YEAR, {"long_name": "time since the start", "units": "yr"})
+    ds = xr.Dataset(data, coords={"time": time})
+    ds.attrs.update(
+        attrs,
         uv_background=model.uvb.describe(),
         redshift=model.redshift,
         hydrogen_fraction=model.hydrogen_fraction,
@@ -159,10 +186,7 @@ def evolve_parcel_species(
     net = model.net_cooling_species(nH, T_out, sp)
     eq = model.equilibrium(nH, T_out)
     mu = (1.0 + 4.0 * model.y) / (1.0 + model.y + sp["x_e"])
-    time = ("time", t / YEAR, {"long_name": "time since the start", "units": "yr"})
-    data = {
-        "T": ("time", T_out, {"long_name": "temperature", "units": "K"}),
-        "u": ("time", u_out, {"long_name": "specific internal energy", "units": "erg g^-1"}),
+    extra = {
         "net_cooling": (
             "time",
             net,
@@ -173,26 +197,26 @@ def evolve_parcel_species(
         ),
     }
     for name in SPECIES:
-        data[name] = ("time", sp[name], {"long_name": SPECIES_LONG_NAMES[name], "units": "1"})
-    data["mu"] = ("time", mu, {"long_name": "mean molecular weight", "units": "1"})
-    data["x_e_equilibrium"] = (
+        extra[name] = ("time", sp[name], {"long_name": SPECIES_LONG_NAMES[name], "units": "1"})
+    extra["mu"] = ("time", mu, {"long_name": "mean molecular weight", "units": "1"})
+    extra["x_e_equilibrium"] = (
         "time",
         eq["x_e"],
         {"long_name": "n_e / n_H in ionisation equilibrium at the parcel's T", "units": "1"},
     )
-    data["n_H"] = ((), nH, {"long_name": "hydrogen number density", "units": "cm^-3"})
-    data["rho"] = ((), rho, {"long_name": "gas density", "units": "g cm^-3"})
-    ds = xr.Dataset(data, coords={"time": time})
-    ds.attrs.update(
+    return _parcel_dataset(
+        model,
+        nH,
+        rho,
+        t,
+        T_out,
+        u_out,
+        extra,
         title="Isochoric cooling of a gas parcel with non-equilibrium H+He chemistry",
         chemistry="non_equilibrium (backward differentiation, sub-cycled; Anninos et al. 1997)",
         steps=int(steps),
         step_factor=step_factor,
-        uv_background=model.uvb.describe(),
-        redshift=model.redshift,
-        hydrogen_fraction=model.hydrogen_fraction,
     )
-    return ds
 
 
 def non_equilibrium_parcel(
