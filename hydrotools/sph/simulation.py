@@ -583,6 +583,9 @@ def _swift_units(gamma: float, formulation: str) -> dict[str, tuple[tuple[float,
         "BalsaraFactor": ((0, 0, 0, 0, 0), "Balsara switch factors"),
         "ColdGasFraction": ((0, 0, 0, 0, 0), "SH03 cold cloud mass fraction"),
         "WindDecoupledUntil": ((0, 0, 1, 0, 0), "time until which a wind particle is decoupled"),
+        "GravitationalAcceleration": ((0, 1, -2, 0, 0), "gravitational accelerations"),
+        "Potential": ((0, 2, -2, 0, 0), "gravitational potentials (self-gravity)"),
+        "ExternalPotential": ((0, 2, -2, 0, 0), "potentials of the external potential"),
     }
 
 
@@ -599,8 +602,9 @@ def _write_swift(snap: dict, path: Path) -> Path:
             gas["StarFormationRate"] * (M_SUN / YEAR) / (units["UnitMass_in_g"] / unit_time)
         )
     parts = {0: gas}
-    if snap["stars"]:
-        parts[4] = snap["stars"]
+    for ptype, name in ((1, "dark_matter"), (4, "stars")):
+        if snap.get(name):
+            parts[ptype] = snap[name]
     return write_swift_snapshot(
         path,
         time=snap["time"],

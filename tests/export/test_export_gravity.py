@@ -107,3 +107,20 @@ def test_an_external_potential_has_no_gadget4_equivalent(tmp_path):
         gadget4.export(cfg, tmp_path / "g")
     with pytest.raises(InputError, match="gravity.external"):
         swift.export(cfg, tmp_path / "s")
+
+
+def test_swift_format_snapshots_keep_dark_matter_and_potential_units(tmp_path):
+    """A SWIFT-format snapshot of a gravity run holds its dark matter (PartType1) and gives the
+    potentials the units of a specific energy (velocity^2), not dimensionless ones."""
+    from hydrotools.sph.simulation import run
+
+    cfg = load_config(
+        SPHRunConfig,
+        ROOT / "configs/nbody/plummer.yaml",
+        ["resolution=8", "t_end=0.01", "n_snapshots=1", "snapshot_format=swift"],
+    )
+    run(cfg, tmp_path / "run")
+    snap = open_snapshot(tmp_path / "run" / "snapshot_000.hdf5")
+    assert snap.meta.counts[1] == len(start_state(cfg).parts[1]["Masses"]) > 0
+    dm = snap.particles(1, ["Masses", "Potential"])
+    assert dm["Potential"].attrs["units"] == "cm^2 s^-2"
