@@ -336,10 +336,6 @@ class SPHRunConfig:
             )
         if self.physics.active and abs(self.gamma - 5.0 / 3.0) > 1e-12:
             raise ConfigError("gamma", "cooling and star formation assume gamma = 5/3")
-        if self.physics.active and self.scheme.time_steps == "individual":
-            raise ConfigError(
-                "scheme.time_steps", "subgrid physics runs with global time steps only"
-            )
         if self.physics.star_formation != "none" and self.problem not in ("box", "cosmo"):
             raise ConfigError(
                 "physics.star_formation", "star formation runs in problem: box or cosmo"

@@ -58,6 +58,7 @@ from hydrotools.sph.subgrid import (
     SFR,
     X_COLD,
     Stars,
+    StepReport,
     Subgrid,
     equilibrium_state,
     species_from_snapshot,
@@ -583,6 +584,29 @@ def _comoving_layout(cfg: SPHRunConfig, bg: Background) -> DiagnosticsLayout:
     )
 
 
+class _TimelinePhysics:
+    """A run's :class:`~hydrotools.sph.subgrid.Subgrid` as individual time steps take it
+    (:class:`hydrotools.sph.timebins.StepPhysics`): each call works on the gas rows whose
+    steps end now, at the epoch of ``p.time``, and adds to the run's totals. Momentum is not
+    conserved to round-off with individual steps, so the forces are not recomputed after
+    star formation (the global step does that)."""
+
+    def __init__(self, sim: SPHSimulation) -> None:
+        self.sim = sim
+
+    def apply(self, rows: np.ndarray, dt: np.ndarray, stream: int) -> np.ndarray | None:
+        sim = self.sim
+        rep, sim.next_id = sim.sub.apply(
+            sim.particles, sim.stars, sim.prm, dt, sim.next_id, sim.epoch, rows, stream
+        )
+        sim._add_totals(rep)
+        return rep.kept
+
+    def time_steps(self, idx: np.ndarray) -> np.ndarray:
+        sim = self.sim
+        return sim.sub.time_steps(sim.particles, sim.prm, idx, sim.epoch)
+
+
 class SPHSimulation:
     """An SPH run's state as :func:`hydrotools.runloop.run_loop` drives it: the particles,
     the stars, the subgrid physics with its running totals, and the step count.
@@ -748,8 +772,16 @@ class SPHSimulation:
             def step_done(dt_sys: float, updated: int) -> None:
                 on_step(self._row(dt_sys, updated))
 
+            passive = [self.stars] if self.gravity is None and self.sub is not None else []
             self.steps += advance(
-                p, prm, t_target, step_done, cfg.max_steps - self.steps, self.gravity
+                p,
+                prm,
+                t_target,
+                step_done,
+                cfg.max_steps - self.steps,
+                self.gravity,
+                self._timeline_physics(),
+                passive,
             )
             p.time = t_target
             return
@@ -789,7 +821,7 @@ class SPHSimulation:
         (:func:`~hydrotools.sph.step.comoving_step`), ``max_step_log_a`` and the subgrid
         physics' cosmic-time limit times H."""
         p, prm, cfg, bg, sub = self.particles, self.prm, self.cfg, self.background, self.sub
-        if cfg.scheme.time_steps == "individual":  # no subgrid physics (the config refuses it)
+        if cfg.scheme.time_steps == "individual":
 
             def step_done(dt_sys: float, updated: int) -> None:
                 on_step(self._row(dt_sys, updated))
@@ -803,6 +835,7 @@ class SPHSimulation:
                 cfg.max_step_log_a,
                 step_done,
                 cfg.max_steps - self.steps,
+                self._timeline_physics(),
             )
             p.time = self.gravity.scale_factor = a_target
             return
@@ -832,20 +865,10 @@ class SPHSimulation:
         """Cooling and star formation over the step, added to the running totals (a
         comoving run passes the cosmic time of the step and the epoch at its end)."""
         p = self.particles
-        if self.background is None:
-            rep, self.next_id = self.sub.apply(p, self.stars, self.prm, dt, self.next_id)
-        else:
-            ep = self.epoch
-            rep, self.next_id = self.sub.apply(p, self.stars, self.prm, dt, self.next_id, epoch=ep)
-        totals = self.totals
-        totals["radiated_energy"] += rep.radiated_energy
-        totals["feedback_energy"] += rep.feedback_energy
-        totals["expected_stellar_mass"] += rep.expected_star_mass
-        totals["wind_mass"] += rep.wind_mass
-        totals["n_wind_launches"] += rep.n_winds
-        totals["n_off_table"] += rep.off_table
-        if p.n == 0:
-            raise ConvergenceError(f"every gas particle turned into stars by t = {p.time!r}")
+        rep, self.next_id = self.sub.apply(
+            p, self.stars, self.prm, dt, self.next_id, epoch=self.epoch
+        )
+        self._add_totals(rep)
         if rep.n_stars or rep.n_winds:
             # the accelerations were summed with the masses (and neighbours) before star
             # formation and wind launches; recompute them so that the next kick keeps the
@@ -853,6 +876,24 @@ class SPHSimulation:
             compute_forces(p, self.prm, expansion=self.expansion)
             if self.gravity is not None:
                 self.gravity.forces(p)
+
+    def _add_totals(self, rep: StepReport) -> None:
+        """Add a subgrid step's report to the running totals."""
+        totals = self.totals
+        totals["radiated_energy"] += rep.radiated_energy
+        totals["feedback_energy"] += rep.feedback_energy
+        totals["expected_stellar_mass"] += rep.expected_star_mass
+        totals["wind_mass"] += rep.wind_mass
+        totals["n_wind_launches"] += rep.n_winds
+        totals["n_off_table"] += rep.off_table
+        if self.particles.n == 0:
+            raise ConvergenceError(
+                f"every gas particle turned into stars by t = {self.particles.time!r}"
+            )
+
+    def _timeline_physics(self) -> _TimelinePhysics | None:
+        """The subgrid physics as individual time steps take it (None without)."""
+        return None if self.sub is None else _TimelinePhysics(self)
 
     def output(self) -> dict:
         """The current snapshot, laid out as :func:`read_snapshot` returns one (copies)."""

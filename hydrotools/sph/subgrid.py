@@ -2,7 +2,8 @@
 :mod:`hydrotools.cooling` / :mod:`hydrotools.sfr` (GADGET-4's ``cooling_sfr`` layout).
 
 After each hydro step of length dt (operator split, after the closing kick) every coupled gas
-particle is updated at its own density:
+particle is updated at its own density (with individual time steps, :mod:`hydrotools.sph.timebins`,
+each particle over its own step when it closes it: :meth:`Subgrid.apply` with ``rows``):
 
 * **single-phase gas** cools (or is photo-heated) at fixed density by the backward-Euler
   step of :func:`hydrotools.cooling.evolve.cool_isochoric_warm` (Katz96 rates, the UV
@@ -142,8 +143,8 @@ def gas_step(
     ----------
     u, rho : numpy.ndarray, shape (N,)
         Specific energy [erg g^-1] and density [g cm^-3].
-    dt : float
-        Step [s].
+    dt : numpy.ndarray, shape (N,)
+        Step of each particle [s] (individual time steps give each its own).
     active : numpy.ndarray of bool, shape (N,)
         Particles to update (decoupled winds are left alone).
     cooling, sh03 : bool
@@ -178,11 +179,11 @@ def gas_step(
                 failed[i] = 1
             out_x[i] = x
             out_rate[i] = sfr_per_mass(x, t_star, s[S_BETA])
-            out_u[i] = relaxed_energy(u[i], dt, x, u_eff, t_star, A, s[S_BETA])
+            out_u[i] = relaxed_energy(u[i], dt[i], x, u_eff, t_star, A, s[S_BETA])
             out_xe[i] = -1.0
         elif cooling:
             u_new, _, xe_new, st = cool_isochoric_warm(
-                u[i], rho[i], dt, xe[i], table, params, lookup
+                u[i], rho[i], dt[i], xe[i], table, params, lookup
             )
             out_u[i] = u_new
             out_xe[i] = xe_new
@@ -263,6 +264,21 @@ class Stars(Collisionless):
         )
 
 
+def _inherit_gravity(stars: Stars, p: Particles, k: np.ndarray) -> None:
+    """New stars (the last ``k.size`` rows of ``stars``) take the gravitational acceleration and
+    potentials their gas particles ``k`` had (at the same place: current where the gas's
+    forces are, as individual time steps need for the stars' first kick)."""
+    from hydrotools.sph.gravity import EXTERNAL_POTENTIAL, GRAV_ACC, POTENTIAL
+
+    if GRAV_ACC not in p.extra:
+        return
+    new = slice(stars.n - k.size, stars.n)
+    stars.acc[new] = p.extra[GRAV_ACC][k]
+    for name in (POTENTIAL, EXTERNAL_POTENTIAL):
+        if name in stars.extra and name in p.extra:
+            stars.extra[name][new] = p.extra[name][k]
+
+
 @dataclasses.dataclass
 class StepReport:
     """What the subgrid physics did in one step (internal units unless named)."""
@@ -276,6 +292,7 @@ class StepReport:
     radiated_energy: float = 0.0  # sum m (u_before - u_after) of the cooling and relaxation
     feedback_energy: float = 0.0  # Katz96 supernova energy added
     off_table: int = 0  # particles clamped to the cooling table's n_H range
+    kept: np.ndarray | None = None  # the gas rows kept when some turned into stars entirely
 
 
 class Subgrid:
@@ -397,16 +414,24 @@ class Subgrid:
         return rho * self.units.density, u * self.units.specific_energy
 
     def _set_energy(
-        self, p: Particles, prm: SPHParams, u_cgs: np.ndarray, epoch: Epoch | None = None
+        self,
+        p: Particles,
+        prm: SPHParams,
+        u_cgs: np.ndarray,
+        epoch: Epoch | None = None,
+        rows: np.ndarray | None = None,
     ) -> None:
-        """Store physical specific energies ``u_cgs`` [erg g^-1] in the thermal variable (A of
-        the physical density in a comoving run), with P and c of the run's own density
-        (comoving in a comoving run, as the engine's force loop takes them)."""
+        """Store physical specific energies ``u_cgs`` [erg g^-1] of the rows ``rows`` (all when
+        None) in the thermal variable (A of the physical density in a comoving run), with P and
+        c of the run's own density (comoving in a comoving run, as the engine's force loop
+        takes them)."""
         scheme = schemes.of(prm)
-        rho = self._physical_rho(p, epoch)
-        p.thermal = scheme.thermal_from_energy(u_cgs / self.units.specific_energy, rho, prm)
-        p.P = scheme.pressure(p.thermal, p.rho, prm)
-        p.c = scheme.sound_speed(p.P, p.rho, prm)
+        k = slice(None) if rows is None else rows
+        rho = self._physical_rho(p, epoch)[k]
+        u = u_cgs[k] / self.units.specific_energy
+        p.thermal[k] = scheme.thermal_from_energy(u, rho, prm)
+        p.P[k] = scheme.pressure(p.thermal[k], p.rho[k], prm)
+        p.c[k] = scheme.sound_speed(p.P[k], p.rho[k], prm)
 
     def temperatures(self, p: Particles, prm: SPHParams, epoch: Epoch | None = None) -> np.ndarray:
         """Temperature [K] of every gas particle (equilibrium mu, or the mu of its own species
@@ -416,51 +441,66 @@ class Subgrid:
         return T
 
     def _T_tcool(
-        self, p: Particles, prm: SPHParams, epoch: Epoch | None = None
+        self, p: Particles, prm: SPHParams, epoch: Epoch | None = None, idx=None
     ) -> tuple[np.ndarray, np.ndarray]:
+        """Temperatures [K] and cooling times [s] of the gas rows ``idx`` (all when None)."""
         rho, u = self._cgs(p, prm, epoch)
-        u = np.maximum(u, self.u_min)
+        k = np.arange(p.n) if idx is None else np.asarray(idx)
+        rho, u = rho[k], np.maximum(u[k], self.u_min)
         params, lookup = self._rates(epoch)
         if "x_HI" not in p.extra:
-            T = np.empty(p.n)
-            t_cool = np.empty(p.n)
-            xe = p.extra.get(X_E, np.full(p.n, -1.0))
+            T = np.empty(k.size)
+            t_cool = np.empty(k.size)
+            xe = p.extra[X_E][k] if X_E in p.extra else np.full(k.size, -1.0)
             cooling_times(u, rho, xe, self.cooling.table, params, lookup, T, t_cool)
         else:  # non-equilibrium: T and Lambda_net of the particle's species
             m = self.cooling
             y = m.y
-            xe = p.extra["x_HII"] + p.extra["x_HeII"] + 2.0 * p.extra["x_HeIII"]
+            xe = p.extra["x_HII"][k] + p.extra["x_HeII"][k] + 2.0 * p.extra["x_HeIII"][k]
             T = (1.0 + 4.0 * y) / (1.0 + y + xe) * u / U_PER_T
             T_lo, T_hi = m.T_range
             T = np.clip(T, T_lo, T_hi)
             nH = m.hydrogen_fraction * rho / M_PROTON
+            species = {name: p.extra[name][k] for name in SPECIES_FIELDS}
             if epoch is None:
-                net = m.net_cooling_species(nH, T, {k: p.extra[k] for k in SPECIES_FIELDS})
+                net = m.net_cooling_species(nH, T, species)
             else:
-                net = self._net_cooling_species(nH, T, p, params)
+                net = self._net_cooling_species(nH, T, species, params)
             t_cool = cooling_time(u, rho, net)
         return T, t_cool
 
-    def _net_cooling_species(self, nH, T, p, params) -> np.ndarray:
-        """Lambda_net of the particles' own species with the parameter vector ``params``."""
+    def _net_cooling_species(self, nH, T, species, params) -> np.ndarray:
+        """Lambda_net of the particles' own ``species`` with the parameter vector ``params``."""
         from hydrotools.cooling.chemistry import net_cooling_species_grid
 
-        x = np.ascontiguousarray(np.stack([p.extra[k] for k in SPECIES_FIELDS], axis=1))
+        x = np.ascontiguousarray(np.stack([species[k] for k in SPECIES_FIELDS], axis=1))
         out = np.empty(nH.size)
         net_cooling_species_grid(nH, T, x, self.cooling.table, params, out)
         return out
 
     def time_step(self, p: Particles, prm: SPHParams, epoch: Epoch | None = None) -> float:
         """The cooling-time limit ``cooling_time_step`` x min t_cool of single-phase gas
-        [internal time; a cosmic time in a comoving run] (inf when off)."""
+        [internal time; a cosmic time in a comoving run] (inf when off): the smallest of
+        :meth:`time_steps`."""
+        dt = self.time_steps(p, prm, None, epoch)
+        return float(dt.min()) if dt.size else math.inf
+
+    def time_steps(
+        self, p: Particles, prm: SPHParams, idx: np.ndarray | None = None, epoch=None
+    ) -> np.ndarray:
+        """``cooling_time_step`` x t_cool of each gas row ``idx`` (all when None), shape
+        (len(idx),) [internal time; cosmic in a comoving run]: inf for multiphase gas,
+        decoupled winds, and everywhere when the limit or cooling is off."""
+        k = np.arange(p.n) if idx is None else np.asarray(idx)
         f = self.cfg.cooling_time_step
-        if f == 0.0 or self.cfg.cooling == "off":
-            return math.inf
-        _, t_cool = self._T_tcool(p, prm, epoch)
-        single = self._coupled(p) & ~self._multiphase(p, epoch)
-        if not single.any():
-            return math.inf
-        return f * float(np.min(t_cool[single])) / self.units.time
+        if f == 0.0 or self.cfg.cooling == "off" or not k.size:
+            return np.full(k.size, math.inf)
+        single = (self._coupled(p) & ~self._multiphase(p, epoch))[k]
+        out = np.full(k.size, math.inf)
+        if single.any():
+            _, t_cool = self._T_tcool(p, prm, epoch, k[single])
+            out[single] = f * t_cool / self.units.time
+        return out
 
     def _multiphase(self, p: Particles, epoch: Epoch | None) -> np.ndarray:
         """SH03 multiphase gas: physical density above rho_th and, in a comoving run, comoving
@@ -511,9 +551,11 @@ class Subgrid:
         p: Particles,
         stars: Stars,
         prm: SPHParams,
-        dt: float,
+        dt: float | np.ndarray,
         next_id: int,
         epoch: Epoch | None = None,
+        rows: np.ndarray | None = None,
+        stream: int = 0,
     ) -> tuple[StepReport, int]:
         """Cool, relax, form stars and launch winds over a step ``dt`` that has just been taken
         (in place; gas particles turned into stars entirely are removed).
@@ -523,15 +565,34 @@ class Subgrid:
         UV background of the epoch's redshift and dt; energies return to the thermal
         variable; new stars carry the scale factor as their formation time.
 
-        Returns the step's :class:`StepReport` and the next free particle ID.
+        Parameters
+        ----------
+        rows : numpy.ndarray of int, optional
+            Individual time steps: the gas particles whose step has just ended (all when
+            None); ``dt`` is then one step per row, shape (len(rows),), and the others keep
+            their state (their star formation rates and cold fractions of their last step).
+        stream : int
+            Which random stream of this time star formation and winds draw from (the
+            timeline calls twice at one time: its active and its woken particles).
+
+        Returns the step's :class:`StepReport` (``kept``: the rows of the surviving gas
+        when some turned into stars entirely, as :meth:`Particles.reorder` took them) and
+        the next free particle ID.
         """
         rep = StepReport()
         if DECOUPLED_UNTIL not in p.extra:
             p.extra[DECOUPLED_UNTIL] = np.full(p.n, -np.inf)
         self._recouple(p, epoch)
-        active = self._coupled(p)
+        if rows is None:
+            mine = np.ones(p.n, dtype=bool)
+            dt_s = np.full(p.n, float(dt) * self.units.time)
+        else:
+            mine = np.zeros(p.n, dtype=bool)
+            mine[rows] = True
+            dt_s = np.zeros(p.n)
+            dt_s[rows] = np.asarray(dt, dtype=float) * self.units.time
+        active = self._coupled(p) & mine
         rho, u = self._cgs(p, prm, epoch)
-        dt_s = dt * self.units.time
         params, lookup = self._rates(epoch)
         if self.cfg.cooling == "table":
             rep.off_table = self._check_table_range(rho, active)
@@ -542,19 +603,9 @@ class Subgrid:
         cool = self.cfg.cooling != "off" and not non_eq
         gate = self._sf_gate(p, epoch)
         args = (self.s, self.cooling.table, params, lookup)
+        sh03 = self.sh03 is not None
         failed = gas_step(
-            u,
-            rho,
-            dt_s,
-            active & gate,
-            cool,
-            self.sh03 is not None,
-            *args,
-            u_new,
-            x,
-            rate,
-            xe_old,
-            xe_new,
+            u, rho, dt_s, active & gate, cool, sh03, *args, u_new, x, rate, xe_old, xe_new
         )
         if not gate.all():  # below the overdensity gate: single-phase gas, whatever rho_phys
             below = active & ~gate
@@ -571,18 +622,25 @@ class Subgrid:
         if self.katz96 is not None:
             rate = self._katz96_rate(p, prm, rho, u, active & gate, epoch)
         u_new = np.maximum(u_new, self.u_min)  # MinEgySpec
+        u_new = np.where(mine, u_new, u)
         rep.radiated_energy = float(np.sum(p.mass * (u - u_new))) / self.units.specific_energy
-        self._set_energy(p, prm, u_new, epoch)
+        self._set_energy(p, prm, u_new, epoch, np.nonzero(mine)[0])
+        sfr = rate * self.units.time * p.mass  # internal mass per internal time
+        if rows is not None and SFR in p.extra:  # the others keep their last step's
+            x = np.where(mine, x, p.extra[X_COLD])
+            sfr = np.where(mine, sfr, p.extra[SFR])
         p.extra[X_COLD] = x
-        p.extra[SFR] = rate * self.units.time * p.mass  # internal mass per internal time
-        rep.sfr = float(p.extra[SFR].sum())
+        p.extra[SFR] = sfr
+        rep.sfr = float(sfr.sum())
         if self.cfg.star_formation != "none":
-            next_id = self._form_stars(p, stars, prm, rate * dt_s, rep, next_id, epoch)
+            r_dt = np.where(mine, rate * dt_s, 0.0)
+            next_id = self._form_stars(p, stars, prm, r_dt, rep, next_id, epoch, stream)
         return rep, next_id
 
     def _chemistry_step(self, p, rho, u, dt_s, sel, params) -> np.ndarray:
-        """Non-equilibrium species and u of the particles ``sel`` after ``dt_s`` [s]; the
-        species start from the equilibrium at the particles' u the first time."""
+        """Non-equilibrium species and u of the particles ``sel`` after their steps ``dt_s``
+        [s, per particle]; the species start from the equilibrium at the particles' u the
+        first time."""
         m = self.cooling
         if "x_HI" not in p.extra:
             nH = m.hydrogen_fraction * rho / M_PROTON
@@ -600,7 +658,7 @@ class Subgrid:
             rho[k],
             u[k],
             x,
-            np.full(n, dt_s),
+            dt_s[k],
             False,
             STEP_FACTOR,
             1_000_000,
@@ -638,13 +696,14 @@ class Subgrid:
         rho_sfr = self.katz96.sfr_density(rho, nH, h, c, div_v / self.units.time, t_cool)
         return np.where(active, rho_sfr / rho, 0.0)
 
-    def _rng(self, time: float) -> np.random.Generator:
-        """The random stream of the step ending at ``time``: a function of the seed and the
-        time alone, so a resumed run draws the same numbers."""
-        return np.random.default_rng([self.cfg.seed, int(np.float64(time).view(np.uint64))])
+    def _rng(self, time: float, stream: int = 0) -> np.random.Generator:
+        """The random stream ``stream`` of the step ending at ``time``: a function of the
+        seed, the time and the stream alone, so a resumed run draws the same numbers."""
+        key = [self.cfg.seed, int(np.float64(time).view(np.uint64))]
+        return np.random.default_rng(key if stream == 0 else [*key, stream])
 
-    def _form_stars(self, p, stars, prm, r_dt, rep, next_id, epoch=None) -> int:
-        rng = self._rng(p.time)
+    def _form_stars(self, p, stars, prm, r_dt, rep, next_id, epoch=None, stream=0) -> int:
+        rng = self._rng(p.time, stream)
         draw_sf, draw_wind = rng.random(p.n), rng.random(p.n)
         m = p.mass
         m_star = np.minimum(self.m_star, m)
@@ -659,6 +718,7 @@ class Subgrid:
             next_id += k.size
             # p.time is the scale factor in a comoving run: GADGET's StellarFormationTime
             stars.add(p.pos[k], p.vel[k], mass, new_ids, p.time)
+            _inherit_gravity(stars, p, k)
             p.mass[k] -= mass
             rep.star_mass = float(mass.sum())
             rep.n_stars = int(k.size)
@@ -668,7 +728,8 @@ class Subgrid:
             self._launch_winds(p, r_dt, draw_wind, form & whole, rng, rep, epoch)
         gone = form & whole
         if gone.any():
-            p.reorder(np.nonzero(~gone)[0])
+            rep.kept = np.nonzero(~gone)[0]
+            p.reorder(rep.kept)
         return next_id
 
     def _feedback(self, p, prm, k, m_star, whole, epoch=None) -> float:

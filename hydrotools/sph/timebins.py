@@ -35,8 +35,8 @@ is with global steps, which stay the default.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Protocol
 
 import numba
 import numpy as np
@@ -59,6 +59,46 @@ LIMIT = 2
 #: particle (dt = span / 2^b) and the tick at which its current step began
 TIME_BIN = "time_bin"
 STEP_START = "step_start"
+
+
+class StepPhysics(Protocol):
+    """Subgrid physics on the timeline (:class:`hydrotools.sph.simulation.SPHSimulation`
+    adapts :class:`~hydrotools.sph.subgrid.Subgrid` to it): applied to the gas particles
+    whose step has just closed, over that step, after the closing kick (operator split, as
+    with global steps; GADGET-2 cools the active particles over their step likewise)."""
+
+    def apply(self, rows: np.ndarray, dt: np.ndarray, stream: int) -> np.ndarray | None:
+        """Cool, form stars and launch winds for the gas ``rows`` over their steps ``dt``
+        [internal time; cosmic in a comoving run] (``stream``: which random stream of this
+        time to draw from); returns the rows of the gas kept (:meth:`Particles.reorder`)
+        when some turned into stars entirely, else None. New stars are appended to the star
+        set with their gas's gravitational acceleration."""
+        ...
+
+    def time_steps(self, idx: np.ndarray) -> np.ndarray:
+        """The physics' limit on the steps of the gas rows ``idx`` [as ``apply``'s dt]."""
+        ...
+
+
+def _physics_step(p, physics, rows, dt, stream, sets):
+    """Run ``physics`` on the gas ``rows``; returns ``(kept, born)``: the kept rows (None
+    when no gas particle went) and, per set of ``sets``, the rows of particles it gained
+    (new stars)."""
+    sizes = [s.n for s in sets]
+    kept = physics.apply(rows, dt, stream)
+    born = [np.arange(n0, s.n) for n0, s in zip(sizes, sets, strict=True)]
+    return kept, born
+
+
+def _remap(idx: np.ndarray, kept: np.ndarray | None, n_before: int) -> np.ndarray:
+    """The rows ``idx`` after :meth:`Particles.reorder` took the rows ``kept`` (those not
+    kept dropped)."""
+    if kept is None:
+        return idx
+    new = np.full(n_before, -1, dtype=np.int64)
+    new[kept] = np.arange(kept.size)
+    out = new[idx]
+    return out[out >= 0]
 
 
 @numba.njit(inline="always", cache=True, nogil=True)
@@ -127,13 +167,21 @@ def woken_neighbours(cells, pos, H, bins, targets, limit, first, woken):
 
 
 def _courant_bins(
-    p: Particles, prm: SPHParams, idx: np.ndarray, span: float, gravity: Gravity | None = None
+    p: Particles,
+    prm: SPHParams,
+    idx: np.ndarray,
+    span: float,
+    gravity: Gravity | None = None,
+    physics: StepPhysics | None = None,
 ) -> np.ndarray:
     """Smallest bins b with span / 2^b <= the scheme's time step for the particles ``idx``
-    (and, with ``gravity``, at most their gravitational time step)."""
+    (and, with ``gravity`` and ``physics``, at most their gravitational and physics time
+    steps)."""
     dt = schemes.of(prm).time_step(p, prm, idx)
     if gravity is not None:
         dt = np.minimum(dt, gravity.time_steps(p, "gas", idx))
+    if physics is not None:
+        dt = np.minimum(dt, physics.time_steps(idx))
     return _bins_of(dt, span, p.ids[idx])
 
 
@@ -195,6 +243,8 @@ def advance(
     on_step: Callable[[float], None] | None = None,
     max_steps: int = 10**7,
     gravity: Gravity | None = None,
+    physics: StepPhysics | None = None,
+    passive: Sequence[Collisionless] = (),
 ) -> int:
     """Advance synchronised particles (forces current, at ``p.time``) to ``t_end`` with
     individual steps; all particles are synchronised again at the end.
@@ -215,6 +265,11 @@ def advance(
         current): the active gas and collisionless particles get new gravitational forces,
         the gas's bins follow the gravitational time step too, and the collisionless sets
         step in bins of their own (their gravitational step; no limiter).
+    physics : StepPhysics, optional
+        Subgrid physics for each gas particle over each step it closes (woken particles over
+        the part of the step they took); its time-step limit joins the bins' criteria.
+    passive : sequence of Collisionless
+        Sets that only drift (the stars of a run without gravity).
 
     Returns
     -------
@@ -225,7 +280,7 @@ def advance(
     span = t_end - t0
     tick = span / 2.0**MAX_BIN
     every = np.arange(p.n)
-    p.extra[TIME_BIN] = _courant_bins(p, prm, every, span, gravity)
+    p.extra[TIME_BIN] = _courant_bins(p, prm, every, span, gravity, physics)
     if p.n:
         _limit(p, prm, every, p.extra[TIME_BIN])
     p.extra[STEP_START] = np.zeros(p.n, dtype=np.int64)
@@ -242,13 +297,13 @@ def advance(
         nxt = min(int(_ends(x).min()) for x in [p, *(s for _, s in others)] if x.n)
         dt_sys = (nxt - now) * tick
         grid = drift(p, prm, dt_sys)
-        for _, s in others:
+        for s in [*(s for _, s in others), *passive]:
             s.drift(dt_sys, prm)
         now = nxt
         p.time = t0 + now * tick if now < total else t_end
         ends = _ends(p)
         active = np.nonzero(ends == now)[0]
-        updated = _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity)
+        updated = _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity, physics)
         steps += 1
         if on_step is not None:
             on_step(dt_sys, updated)
@@ -296,10 +351,13 @@ def _predict(vel, acc, thermal, dthermal, step_start, time_bin, now, tick, out_v
         out_thermal[i] = thermal[i] + dthermal[i] * lag
 
 
-def _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity=None) -> int:
+def _close_and_reopen(
+    p, prm, active, now, tick, span, ends, grid, gravity=None, physics=None
+) -> int:
     """Forces, closing and opening kicks of the active particles at the tick ``now`` (and of
     the neighbours the limiter wakes; ``grid``: the cells of the positions; ``gravity``: the
-    collisionless sets step with them); returns how many particles got new forces."""
+    collisionless sets step with them; ``physics``: subgrid physics over the closed steps);
+    returns how many particles got new forces."""
     if active.size:
         vel, thermal = _predicted(p, now, tick)
         compute_forces(p, prm, vel, thermal, active=active, grid=grid)
@@ -312,16 +370,23 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity=None)
     n_coll = sum(idx.size for idx in due)
     time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
     _kick(p, time_bin[active], active, tick, 0.5)  # closing half kick
+    n_forces = active.size + n_coll
+    if physics is not None and active.size:
+        dt = (2.0 ** (MAX_BIN - time_bin[active])) * tick
+        n0 = p.n
+        kept, born = _physics_step(p, physics, active, dt, 0, [s for _, s in others])
+        if kept is not None:  # the rows left keep their (cell) order
+            active, ends = _remap(active, kept, n0), ends[kept]
+            time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
+            grid = cell_grid(p, prm)
+        due = [np.concatenate([d, b]) for d, b in zip(due, born, strict=True)]
     if now == 1 << MAX_BIN:
-        return active.size + n_coll
+        return n_forces
     for (name, s), idx in zip(others, due, strict=True):
-        dt = gravity.time_steps(s, name, idx)
-        s.extra[TIME_BIN][idx] = _align(_bins_of(dt, span, s.ids[idx]), now)
-        s.extra[STEP_START][idx] = now
-        _kick_collisionless(s, idx, tick, 0.5)  # opening half kick of the next step
+        _open_steps(gravity, name, s, idx, now, span, tick)
     if not active.size:
-        return n_coll
-    bins = _align(_courant_bins(p, prm, active, span, gravity), now)
+        return n_forces
+    bins = _align(_courant_bins(p, prm, active, span, gravity, physics), now)
     wake = _limit(p, prm, active, bins, grid)
     bins = _align(bins, now)
     time_bin[active] = bins
@@ -329,7 +394,7 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity=None)
     _kick(p, bins, active, tick, 0.5)  # opening half kick of the next step
     woken = np.nonzero(wake & (ends > now))[0]
     if not woken.size:
-        return active.size + n_coll
+        return n_forces
     # cut the woken particles' steps short at `now`: take back the part of the opening kick
     # beyond `now`, then close and reopen them like the active ones
     done = (now - step_start[woken]) * tick
@@ -346,13 +411,41 @@ def _close_and_reopen(p, prm, active, now, tick, span, ends, grid, gravity=None)
         gravity.forces(p, woken, [np.zeros(0, dtype=np.int64) for _ in others])
     p.vel[woken] += p.acc[woken] * (0.5 * done)[:, None]
     p.thermal[woken] += p.dthermal[woken] * 0.5 * done
-    bins_w = _courant_bins(p, prm, woken, span, gravity)
+    n_forces += woken.size
+    if physics is not None:
+        sets = [s for _, s in others]
+        woken, grid, born = _woken_physics(p, prm, physics, woken, done, sets, grid)
+        for (name, s), idx in zip(others, born, strict=True):
+            _open_steps(gravity, name, s, idx, now, span, tick)
+    bins_w = _courant_bins(p, prm, woken, span, gravity, physics)
     _limit(p, prm, woken, bins_w, grid)  # at least the waking neighbour's bin - LIMIT
     bins_w = _align(bins_w, now)
+    time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
     time_bin[woken] = bins_w
     step_start[woken] = now
     _kick(p, bins_w, woken, tick, 0.5)
-    return active.size + woken.size + n_coll
+    return n_forces
+
+
+def _woken_physics(p, prm, physics, woken, done, sets, grid):
+    """Subgrid physics of the woken gas over the part ``done`` of the step they took (random
+    stream 1 of this time). Returns the woken rows and the cells after any gas left, and per
+    set of ``sets`` the rows of new stars (to open their first step)."""
+    n0 = p.n
+    kept, born = _physics_step(p, physics, woken, done, 1, sets)
+    if kept is not None:
+        woken = _remap(woken, kept, n0)
+        grid = cell_grid(p, prm)
+    return woken, grid, born
+
+
+def _open_steps(gravity, name, s, idx, now, span, tick) -> None:
+    """Open the next steps of the collisionless rows ``idx`` at the tick ``now``: bins of
+    their gravitational step, and the opening half kick."""
+    dt = gravity.time_steps(s, name, idx)
+    s.extra[TIME_BIN][idx] = _align(_bins_of(dt, span, s.ids[idx]), now)
+    s.extra[STEP_START][idx] = now
+    _kick_collisionless(s, idx, tick, 0.5)
 
 
 # ---------------------------------------------------------------------------------------
@@ -416,13 +509,16 @@ def _kick_dm(s: Collisionless, tl: _LnaTimeline, idx: np.ndarray, t0, t1) -> Non
         s.vel[idx] += s.acc[idx] * tl.factor("gravkick_factor", t0, t1)[:, None]
 
 
-def _lna_bins(s, name, prm, tl, gravity, idx, a, cap, now=None) -> np.ndarray:
+def _lna_bins(s, name, prm, tl, gravity, idx, a, cap, now=None, physics=None) -> np.ndarray:
     """Bins of the rows ``idx`` of a set at scale factor ``a``: their Courant (gas) and
-    gravitational steps of :func:`~hydrotools.sph.step.comoving_step` per particle, times H,
-    at most ``cap`` in ln a (aligned to the tick ``now`` when given)."""
+    gravitational steps of :func:`~hydrotools.sph.step.comoving_step` per particle (and the
+    gas's ``physics`` limit), times H, at most ``cap`` in ln a (aligned to the tick ``now``
+    when given)."""
     dt = gravity.comoving_time_steps(s, name, a, prm.gamma, idx)
     if name == "gas":
         dt = np.minimum(dt, a * schemes.of(prm).time_step(s, prm, idx))
+        if physics is not None:
+            dt = np.minimum(dt, physics.time_steps(idx))
     dlna = np.minimum(float(tl.bg.hubble(a)) * dt, cap)
     b = _bins_of(dlna, tl.span, s.ids[idx])
     return b if now is None else _align(b, now)
@@ -437,6 +533,7 @@ def advance_comoving(
     max_step_log_a: float,
     on_step: Callable[[float, int], None] | None = None,
     max_steps: int = 10**7,
+    physics: StepPhysics | None = None,
 ) -> int:
     """:func:`advance` for a comoving run: synchronised particles (forces current at the
     scale factor ``p.time``) to ``a_end`` with individual power-of-two steps in ln a.
@@ -450,7 +547,9 @@ def advance_comoving(
     The bins follow the Courant and gravitational criteria of
     :func:`~hydrotools.sph.step.comoving_step` per particle, turned into d ln a = H dt and at
     most ``max_step_log_a``. ``on_step`` gets the cosmic time of each system step and the
-    number of particles that got new forces. Returns the number of system steps.
+    number of particles that got new forces. ``physics`` (subgrid physics, as for
+    :func:`advance`) takes the cosmic time of each closed step. Returns the number of system
+    steps.
     """
     bg = background
     tl = _LnaTimeline(bg, p.time, a_end)
@@ -458,7 +557,9 @@ def advance_comoving(
     gas = np.arange(p.n)
     others = list(gravity.sets.items())
     if p.n:
-        p.extra[TIME_BIN] = _lna_bins(p, "gas", prm, tl, gravity, gas, a0, max_step_log_a)
+        p.extra[TIME_BIN] = _lna_bins(
+            p, "gas", prm, tl, gravity, gas, a0, max_step_log_a, physics=physics
+        )
         _limit(p, prm, gas, p.extra[TIME_BIN])
     else:
         p.extra[TIME_BIN] = np.zeros(0, dtype=np.int64)
@@ -482,7 +583,9 @@ def advance_comoving(
         now = nxt
         p.time = tl.a(now)
         gravity.scale_factor = p.time
-        updated = _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, max_step_log_a)
+        updated = _close_and_reopen_comoving(
+            p, prm, tl, gravity, now, grid, max_step_log_a, physics
+        )
         steps += 1
         if on_step is not None:
             on_step(bg.time_between(a_prev, p.time), updated)
@@ -491,7 +594,7 @@ def advance_comoving(
     return steps
 
 
-def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap) -> int:
+def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap, physics=None) -> int:
     """:func:`_close_and_reopen` with the kicks and predictions of the ln a timeline."""
     a = tl.a(now)
     ex = Expansion(a, float(tl.bg.hubble(a)))
@@ -503,29 +606,37 @@ def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap) -> int:
         _kick_gas(p, tl, every, _mid(p, every), float(now), vel, thermal)  # predicted
         compute_forces(p, prm, vel, thermal, active=active, grid=grid, expansion=ex)
     others = list(gravity.sets.items())
+    sets = [s for _, s in others]
     due = [np.nonzero(_ends(s) == now)[0] for _, s in others]
     gravity.forces(p, active, due)
     for (_, s), idx in zip(others, due, strict=True):
         _kick_dm(s, tl, idx, _mid(s, idx), float(now))  # closing half kick
-    n_coll = sum(idx.size for idx in due)
+    n_forces = active.size + sum(idx.size for idx in due)
     time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
     _kick_gas(p, tl, active, _mid(p, active), float(now))  # closing half kick
+    if physics is not None and active.size:
+        dt = tl.factor("time_between", step_start[active], float(now))
+        n0 = p.n
+        kept, born = _physics_step(p, physics, active, dt, 0, sets)
+        if kept is not None:  # the rows left keep their (cell) order
+            active, ends = _remap(active, kept, n0), ends[kept]
+            time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
+            grid = cell_grid(p, prm)
+        due = [np.concatenate([d, b]) for d, b in zip(due, born, strict=True)]
     if now == 1 << MAX_BIN:
-        return active.size + n_coll
+        return n_forces
     for (name, s), idx in zip(others, due, strict=True):
-        s.extra[TIME_BIN][idx] = _lna_bins(s, name, prm, tl, gravity, idx, a, cap, now)
-        s.extra[STEP_START][idx] = now
-        _kick_dm(s, tl, idx, float(now), _mid(s, idx))  # opening half kick
+        _open_lna(s, name, prm, tl, gravity, idx, a, cap, now)
     if not active.size:
-        return n_coll
-    bins = _lna_bins(p, "gas", prm, tl, gravity, active, a, cap, now)
+        return n_forces
+    bins = _lna_bins(p, "gas", prm, tl, gravity, active, a, cap, now, physics)
     wake = _limit(p, prm, active, bins, grid)
     time_bin[active] = _align(bins, now)
     step_start[active] = now
     _kick_gas(p, tl, active, float(now), _mid(p, active))  # opening half kick
     woken = np.nonzero(wake & (ends > now))[0]
     if not woken.size:
-        return active.size + n_coll
+        return n_forces
     # cut the woken steps short at `now`: move their opening kick's end from the old middle
     # to the middle of [start, now], predict them from there, close and reopen them
     m_old = _mid(p, woken)
@@ -539,9 +650,24 @@ def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap) -> int:
     compute_forces(p, prm, vel, thermal, active=woken, grid=grid, expansion=ex)
     gravity.forces(p, woken, [np.zeros(0, dtype=np.int64) for _ in others])
     _kick_gas(p, tl, woken, m_new, float(now))
-    bins_w = _lna_bins(p, "gas", prm, tl, gravity, woken, a, cap)
+    n_forces += woken.size
+    if physics is not None:
+        done = tl.factor("time_between", step_start[woken], float(now))
+        woken, grid, born = _woken_physics(p, prm, physics, woken, done, sets, grid)
+        for (name, s), idx in zip(others, born, strict=True):
+            _open_lna(s, name, prm, tl, gravity, idx, a, cap, now)
+        time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
+    bins_w = _lna_bins(p, "gas", prm, tl, gravity, woken, a, cap, physics=physics)
     _limit(p, prm, woken, bins_w, grid)
     time_bin[woken] = _align(bins_w, now)
     step_start[woken] = now
     _kick_gas(p, tl, woken, float(now), _mid(p, woken))
-    return active.size + woken.size + n_coll
+    return n_forces
+
+
+def _open_lna(s, name, prm, tl, gravity, idx, a, cap, now) -> None:
+    """Open the next steps of the collisionless rows ``idx`` at the tick ``now`` (bins and
+    the opening half kick in ln a)."""
+    s.extra[TIME_BIN][idx] = _lna_bins(s, name, prm, tl, gravity, idx, a, cap, now)
+    s.extra[STEP_START][idx] = now
+    _kick_dm(s, tl, idx, float(now), _mid(s, idx))  # opening half kick

@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from hydrotools.config import build, load_config
-from hydrotools.errors import ConfigError
+from hydrotools.config import load_config
 from hydrotools.io import read_snapshot
 from hydrotools.io.datasets import open_dataset
 from hydrotools.sph.config import SchemeConfig, SPHRunConfig
@@ -72,19 +71,6 @@ def test_resume_with_individual_steps(tmp_path):
     b = read_snapshot(tmp_path / "part" / "snapshot_001.hdf5")["gas"]
     for name in ("Coordinates", "Velocities", "Entropy"):
         np.testing.assert_allclose(b[name], a[name], rtol=1e-12, atol=1e-14)
-
-
-def test_physics_needs_global_steps():
-    with pytest.raises(ConfigError, match="time_steps"):
-        build(
-            SPHRunConfig,
-            {
-                "problem": "box",
-                "dim": 3,
-                "scheme": {"time_steps": "individual"},
-                "physics": {"cooling": "direct"},
-            },
-        )
 
 
 def test_limiter_wakes_exactly_the_neighbours_of_lower_bins():
