@@ -436,8 +436,25 @@ class Subgrid:
     def temperatures(self, p: Particles, prm: SPHParams, epoch: Epoch | None = None) -> np.ndarray:
         """Temperature [K] of every gas particle (equilibrium mu, or the mu of its own species
         with non-equilibrium chemistry; the effective temperature of multiphase gas); at the
-        physical density and the epoch's UV background in a comoving run."""
-        T, _ = self._T_tcool(p, prm, epoch)
+        physical density and the epoch's UV background in a comoving run).
+
+        Equilibrium gas that has cooled keeps the x_e of its last step (:data:`X_E`), so its
+        T is the ideal gas's, T = (1 + 4y) / (1 + y + x_e) u / U_PER_T, without solving for
+        it again (the cooling step's own T to its tolerance, 1e-13, where u is the one it
+        left; with individual time steps an inactive particle's u has moved by its opening
+        kick since); the others are solved for."""
+        if X_E not in p.extra or "x_HI" in p.extra:
+            return self._T_tcool(p, prm, epoch)[0]
+        xe = p.extra[X_E]
+        known = xe > 0.0
+        _, u = self._cgs(p, prm, epoch)
+        y = self.cooling.y
+        T = np.empty(p.n)
+        T[known] = (1.0 + 4.0 * y) / (1.0 + y + xe[known]) * np.maximum(u[known], self.u_min)
+        T[known] = np.clip(T[known] / U_PER_T, *self.cooling.T_range)
+        rest = np.nonzero(~known)[0]
+        if rest.size:
+            T[rest] = self._T_tcool(p, prm, epoch, rest)[0]
         return T
 
     def _T_tcool(

@@ -471,15 +471,31 @@ class _LnaTimeline:
 
     def factor(self, name: str, t0, t1) -> np.ndarray:
         """``name`` (drift_factor, gravkick_factor, hydrokick_factor, time_between) from tick
-        ``t0`` to ``t1`` per element (signed: negative for t1 < t0), one integral per
-        distinct pair."""
+        ``t0`` to ``t1`` per element (signed: negative for t1 < t0)."""
+        return self.factors((name,), t0, t1)[0]
+
+    def factors(self, names: tuple[str, ...], t0, t1) -> list[np.ndarray]:
+        """:meth:`factor` of each of ``names`` over the same ticks, one integral per name and
+        distinct pair (the ticks take few distinct values: steps start and end on the
+        power-of-two lattice)."""
         t0, t1 = np.broadcast_arrays(np.asarray(t0, dtype=float), np.asarray(t1, dtype=float))
-        pairs, inverse = np.unique(
-            np.stack([t0.ravel(), t1.ravel()], axis=1), axis=0, return_inverse=True
-        )
-        fn = getattr(self.bg, name)
-        vals = np.array([fn(self.a(x), self.a(y)) if x != y else 0.0 for x, y in pairs])
-        return vals[np.asarray(inverse).ravel()].reshape(t0.shape)
+        shape = t0.shape
+        t0, t1 = t0.ravel(), t1.ravel()
+        if t0.size and (t1 == t1[0]).all():  # one end shared (predictions, kicks to now)
+            u0, inverse = np.unique(t0, return_inverse=True)
+            pairs = np.stack([u0, np.full(u0.size, t1[0])], axis=1)
+        elif t0.size and (t0 == t0[0]).all():
+            u1, inverse = np.unique(t1, return_inverse=True)
+            pairs = np.stack([np.full(u1.size, t0[0]), u1], axis=1)
+        else:
+            pairs, inverse = np.unique(np.stack([t0, t1], axis=1), axis=0, return_inverse=True)
+        inverse = np.asarray(inverse).ravel()
+        out = []
+        for name in names:
+            fn = getattr(self.bg, name)
+            vals = np.array([fn(self.a(x), self.a(y)) if x != y else 0.0 for x, y in pairs])
+            out.append(vals[inverse].reshape(shape) if vals.size else np.zeros(shape))
+        return out
 
 
 def _mid(s: Particles | Collisionless, idx: np.ndarray) -> np.ndarray:
@@ -497,10 +513,10 @@ def _kick_gas(p: Particles, tl: _LnaTimeline, idx: np.ndarray, t0, t1, vel=None,
     if not idx.size:
         return
     g = p.extra[GRAV_ACC][idx]
-    f_grav = tl.factor("gravkick_factor", t0, t1)[:, None]
-    f_hydro = tl.factor("hydrokick_factor", t0, t1)[:, None]
-    vel[idx] += (p.acc[idx] - g) * f_hydro + g * f_grav
-    thermal[idx] += p.dthermal[idx] * tl.factor("time_between", t0, t1)
+    names = ("gravkick_factor", "hydrokick_factor", "time_between")
+    f_grav, f_hydro, dt = tl.factors(names, t0, t1)
+    vel[idx] += (p.acc[idx] - g) * f_hydro[:, None] + g * f_grav[:, None]
+    thermal[idx] += p.dthermal[idx] * dt
 
 
 def _kick_dm(s: Collisionless, tl: _LnaTimeline, idx: np.ndarray, t0, t1) -> None:
