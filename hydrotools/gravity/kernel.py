@@ -91,3 +91,88 @@ def short_range(r: float, r_s: float) -> tuple[float, float]:
     x = 0.5 * r / r_s
     e = math.erfc(x)
     return e + 2.0 * x / _SQRT_PI * math.exp(-x * x), e
+
+
+#: largest x = r / 2 r_s at which :func:`erfc_exp` is fitted; beyond it erfc(x) < 4e-20 and
+#: the short-range kernel is taken as zero
+ERFC_X_MAX = 6.5
+
+# erfcx(x) = exp(x^2) erfc(x) = t P(s), t = 1 / (1 + x / 2), s = (2 t - 1 - t_min) / (1 - t_min)
+# with t_min = 1 / (1 + ERFC_X_MAX / 2): P is the least-squares Chebyshev fit of degree 14 to
+# erfcx(x) / t at 4000 Chebyshev nodes in t (scipy.special.erfcx), written out in powers of s;
+# its largest relative error on [0, ERFC_X_MAX] is 2.8e-13 (tests/gravity/test_direct.py)
+_S_SCALE = 2.6153846153846154  # 2 / (1 - t_min)
+_S_SHIFT = -1.6153846153846156  # -(1 + t_min) / (1 - t_min)
+_P0, _P1, _P2, _P3 = (
+    0.5995723714285005,
+    0.31487669485038516,
+    0.08694383989885524,
+    3.0135977521785922e-3,
+)
+_P4, _P5, _P6 = -4.501185227270241e-3, -2.1134449829838338e-4, 3.482963896098983e-4
+_P7, _P8, _P9 = -2.2642214400137226e-05, -2.7405016984980973e-05, 7.652539537490769e-06
+_P10, _P11, _P12 = 9.775468542014192e-07, -1.0809413304915168e-06, 1.8557128147481337e-07
+_P13, _P14 = 7.353895271821352e-08, -3.1618053230291985e-08
+
+_VEC = {"cache": True, "nogil": True, "error_model": "numpy"}
+_VEC_FAST = {"contract", "arcp", "nsz", "reassoc"}
+
+
+@numba.njit(inline="always", fastmath=_VEC_FAST, **_VEC)
+def erfc_exp(x: float) -> tuple[float, float]:
+    """``erfc(x)`` and ``exp(-x^2)`` for ``0 <= x <= ERFC_X_MAX`` in arithmetic alone.
+
+    libm's ``erfc`` and ``exp`` (12-27 ns a call here) keep LLVM from vectorising the tree's
+    short-range sums; these polynomials vectorise (1 ns for both): ``exp(-y) = exp(-y / 64)^64``
+    with the Taylor series of degree 15 of ``exp(-u)``, ``u <= 0.66`` (relative error 2e-14
+    after the six squarings), and ``erfc = exp(-x^2) erfcx(x)`` with the fit above (2.8e-13).
+
+    Parameters
+    ----------
+    x : float
+        Argument, in ``[0, ERFC_X_MAX]`` (the caller clamps larger ones).
+
+    Returns
+    -------
+    erfc, gauss : float
+        ``erfc(x)`` and ``exp(-x^2)``.
+    """
+    u = x * x * 0.015625
+    e = 1.0 - u * 0.06666666666666667
+    e = 1.0 - u * e * 0.07142857142857142
+    e = 1.0 - u * e * 0.07692307692307693
+    e = 1.0 - u * e * 0.08333333333333333
+    e = 1.0 - u * e * 0.09090909090909091
+    e = 1.0 - u * e * 0.1
+    e = 1.0 - u * e * 0.1111111111111111
+    e = 1.0 - u * e * 0.125
+    e = 1.0 - u * e * 0.14285714285714285
+    e = 1.0 - u * e * 0.16666666666666666
+    e = 1.0 - u * e * 0.2
+    e = 1.0 - u * e * 0.25
+    e = 1.0 - u * e * 0.3333333333333333
+    e = 1.0 - u * e * 0.5
+    e = 1.0 - u * e
+    e *= e
+    e *= e
+    e *= e
+    e *= e
+    e *= e
+    e *= e
+    t = 1.0 / (1.0 + 0.5 * x)
+    s = _S_SCALE * t + _S_SHIFT
+    p = _P14 * s + _P13
+    p = p * s + _P12
+    p = p * s + _P11
+    p = p * s + _P10
+    p = p * s + _P9
+    p = p * s + _P8
+    p = p * s + _P7
+    p = p * s + _P6
+    p = p * s + _P5
+    p = p * s + _P4
+    p = p * s + _P3
+    p = p * s + _P2
+    p = p * s + _P1
+    p = p * s + _P0
+    return e * t * p, e

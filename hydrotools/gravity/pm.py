@@ -88,6 +88,31 @@ def _buckets(pos: np.ndarray, n: int, cell: float, order: int) -> tuple[np.ndarr
 
 
 @numba.njit(parallel=True, **_JIT)
+def _stencils(
+    pos: np.ndarray, targets: np.ndarray, n: int, cell: float, order: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The window of each listed particle: mesh indices (wrapped) and weights per axis.
+
+    Returns ``idx`` (K, 3, order) int64 and ``w`` (K, 3, order): particle ``targets[k]``
+    reaches the nodes ``idx[k, a, :]`` along axis a with the weights ``w[k, a, :]``. (Once
+    per particle: the assignment and interpolation loops had recomputed them, with an
+    integer modulo per node, for 2/3 of their time.)
+    """
+    m = targets.shape[0]
+    idx = np.empty((m, 3, order), dtype=np.int64)
+    w = np.empty((m, 3, order))
+    for k in numba.prange(m):
+        j = targets[k]
+        for a in range(3):
+            i0, w0, w1, w2 = _window(pos[j, a] / cell, order)
+            ws = (w0, w1, w2)
+            for c in range(order):
+                idx[k, a, c] = (i0 + c) % n
+                w[k, a, c] = ws[c]
+    return idx, w
+
+
+@numba.njit(parallel=True, **_JIT)
 def assign(pos: np.ndarray, mass: np.ndarray, n: int, box: float, order: int) -> np.ndarray:
     """Mass density on the periodic mesh (mass / length^3), CIC or TSC.
 
@@ -113,27 +138,40 @@ def assign(pos: np.ndarray, mass: np.ndarray, n: int, box: float, order: int) ->
     cell = box / n
     inv_vol = 1.0 / (cell * cell * cell)
     order_, start = _buckets(pos, n, cell, order)
+    idx, w = _stencils(pos, order_, n, cell, order)  # in bucket order
     rho = np.zeros((n, n, n))
     for p in numba.prange(n):
         for t in range(order):
             b = (p - t) % n
             for q in range(start[b], start[b + 1]):
                 j = order_[q]
-                _, wx0, wx1, wx2 = _window(pos[j, 0] / cell, order)
-                iy, wy0, wy1, wy2 = _window(pos[j, 1] / cell, order)
-                iz, wz0, wz1, wz2 = _window(pos[j, 2] / cell, order)
-                mx = mass[j] * inv_vol * (wx0, wx1, wx2)[t]
-                wy = (wy0, wy1, wy2)
-                wz = (wz0, wz1, wz2)
+                mx = mass[j] * inv_vol * w[q, 0, t]
                 for a in range(order):
-                    y = (iy + a) % n
-                    my = mx * wy[a]
+                    y = idx[q, 1, a]
+                    my = mx * w[q, 1, a]
                     for c in range(order):
-                        rho[p, y, (iz + c) % n] += my * wz[c]
+                        rho[p, y, idx[q, 2, c]] += my * w[q, 2, c]
     return rho
 
 
 @numba.njit(parallel=True, **_JIT)
+def _gather(mesh: np.ndarray, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Values of one mesh (n, n, n) at the particles of the stencils ``idx``, ``w``."""
+    order = idx.shape[2]
+    out = np.zeros(idx.shape[0])
+    for k in numba.prange(idx.shape[0]):
+        v = 0.0
+        for a in range(order):
+            x = idx[k, 0, a]
+            for b in range(order):
+                y = idx[k, 1, b]
+                wab = w[k, 0, a] * w[k, 1, b]
+                for c in range(order):
+                    v += wab * w[k, 2, c] * mesh[x, y, idx[k, 2, c]]
+        out[k] = v
+    return out
+
+
 def interpolate(
     meshes: np.ndarray, pos: np.ndarray, targets: np.ndarray, box: float, order: int
 ) -> np.ndarray:
@@ -144,29 +182,9 @@ def interpolate(
     -------
     ndarray, shape (len(targets), F)
     """
-    nf = meshes.shape[0]
     n = meshes.shape[1]
-    cell = box / n
-    out = np.zeros((targets.shape[0], nf))
-    for k in numba.prange(targets.shape[0]):
-        i = targets[k]
-        ix, wx0, wx1, wx2 = _window(pos[i, 0] / cell, order)
-        iy, wy0, wy1, wy2 = _window(pos[i, 1] / cell, order)
-        iz, wz0, wz1, wz2 = _window(pos[i, 2] / cell, order)
-        wx = (wx0, wx1, wx2)
-        wy = (wy0, wy1, wy2)
-        wz = (wz0, wz1, wz2)
-        for a in range(order):
-            x = (ix + a) % n
-            for b in range(order):
-                y = (iy + b) % n
-                wab = wx[a] * wy[b]
-                for c in range(order):
-                    z = (iz + c) % n
-                    w = wab * wz[c]
-                    for f in range(nf):
-                        out[k, f] += w * meshes[f, x, y, z]
-    return out
+    idx, w = _stencils(pos, np.asarray(targets, dtype=np.int64), n, box / n, order)
+    return np.stack([_gather(np.ascontiguousarray(f), idx, w) for f in meshes], axis=1)
 
 
 def _wavenumbers(n: int, box: float, half: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -216,12 +234,12 @@ def _one_mesh(
     _, dz = _wavenumbers(n, box, half=True)
     shape = (n, n, n)
     out = np.empty((targets.size, 4))
+    idx, w = _stencils(pos, targets, n, box / n, order)
     # one real mesh at a time (the potential, then a = -grad phi: a_k = -i k phi_k, the
     # Nyquist planes zeroed so that the derivative stays real), each read at the targets
     for f, kd in enumerate((None, dx[:, None, None], dx[None, :, None], dz[None, None, :])):
         spectrum = phi_k if kd is None else -1j * kd * phi_k
-        mesh = scipy.fft.irfftn(spectrum, s=shape, workers=workers)
-        out[:, f] = interpolate(mesh[None], pos, targets, box, order)[:, 0]
+        out[:, f] = _gather(scipy.fft.irfftn(spectrum, s=shape, workers=workers), idx, w)
     return out
 
 

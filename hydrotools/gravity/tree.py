@@ -78,13 +78,15 @@ import numba
 import numpy as np
 
 from hydrotools.errors import InputError
-from hydrotools.gravity.kernel import short_range as _pair_short_range
-from hydrotools.gravity.kernel import softened
+from hydrotools.gravity.kernel import ERFC_X_MAX, erfc_exp, softened
 
 _JIT = {"cache": True, "nogil": True, "fastmath": {"contract", "arcp", "nsz"}}
 # the walk may also reassociate its sums (vectorised loops); still the same bits on any number
 # of threads, as every target's sums run in one fixed order
 _FAST = {"contract", "arcp", "nsz", "reassoc"}
+# and divide without numba's zero check (numpy's error model), which kept LLVM from
+# vectorising every loop with a division in it
+_VEC = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 #: most particles in a leaf (the octree's cells then hold ~3-8): with GROUP_SIZE, the
 #: fastest of 8, 16, 32 x 32-256 measured at theta = 0.5 on 1e5 uniform and clustered sets
@@ -372,22 +374,26 @@ def build(
     return Tree(order, rank, x, m, hs, itab, node)
 
 
-@numba.njit(inline="always", **_JIT)
+@numba.njit(inline="always", fastmath=_FAST, **_VEC)
 def _erfc_derivatives(r: float, r_s: float) -> tuple[float, float, float, float]:
     """g = erfc(r / 2 r_s) / r and D1 = g'/r, D2 = D1'/r, D3 = D2'/r (see module docstring).
 
     With a = 1 / (2 r_s), F = erfc(a r) + t and t = 2 a r exp(-a^2 r^2) / sqrt(pi) (F is the
     force factor of kernel.short_range): D1 = -F / r^3, D2 = (3 F + 2 a^2 r^2 t) / r^5,
-    D3 = -(15 F + 10 a^2 r^2 t + 4 a^4 r^4 t) / r^7.
+    D3 = -(15 F + 10 a^2 r^2 t + 4 a^4 r^4 t) / r^7. erfc and exp from
+    :func:`hydrotools.gravity.kernel.erfc_exp` (3e-13), all four zero beyond a r = 6.5.
     """
     a = 0.5 / r_s
     ar = a * r
-    e = math.erfc(ar)
-    t = 2.0 * ar / _SQRT_PI * math.exp(-ar * ar)
+    inside = 1.0 if ar < ERFC_X_MAX else 0.0
+    arc = min(ar, ERFC_X_MAX)
+    e, gauss = erfc_exp(arc)
+    e *= inside
+    t = 2.0 * arc / _SQRT_PI * gauss * inside
     f = e + t
     inv_r = 1.0 / r
     inv_r2 = inv_r * inv_r
-    a2r2 = ar * ar
+    a2r2 = arc * arc
     d1 = -f * inv_r2 * inv_r
     d2 = (3.0 * f + 2.0 * a2r2 * t) * inv_r2 * inv_r2 * inv_r
     d3 = -(15.0 * f + a2r2 * t * (10.0 + 4.0 * a2r2)) * inv_r2 * inv_r2 * inv_r2 * inv_r
@@ -395,20 +401,33 @@ def _erfc_derivatives(r: float, r_s: float) -> tuple[float, float, float, float]
 
 
 @numba.njit(**_JIT)
-def _group_nodes(itab: np.ndarray, group_size: int) -> np.ndarray:
-    """The largest nodes holding at most ``group_size`` particles (leaves if none), in order."""
+def _group_ranges(
+    itab: np.ndarray, node: np.ndarray, group_size: int, max_side: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted-slot ranges ``[start, end)`` of the groups: the largest nodes holding at most
+    ``group_size`` particles and narrower than ``max_side``; a leaf wider than that gives one
+    group per particle."""
     nn = itab.shape[0]
-    out = np.empty(nn, dtype=np.int64)
+    lo = np.empty(itab[0, _END], dtype=np.int64)
+    hi = np.empty(itab[0, _END], dtype=np.int64)
     k = 0
     n = 0
     while n < nn:
-        if itab[n, _LEAF] or itab[n, _END] - itab[n, _START] <= group_size:
-            out[k] = n
-            k += 1
+        small = itab[n, _END] - itab[n, _START] <= group_size and node[n, _L] < max_side
+        if small or itab[n, _LEAF]:
+            if small:
+                lo[k] = itab[n, _START]
+                hi[k] = itab[n, _END]
+                k += 1
+            else:
+                for j in range(itab[n, _START], itab[n, _END]):
+                    lo[k] = j
+                    hi[k] = j + 1
+                    k += 1
             n = itab[n, _NEXT]
         else:
             n += 1
-    return out[:k].copy()
+    return lo[:k].copy(), hi[:k].copy()
 
 
 @numba.njit(inline="always", **_JIT)
@@ -420,7 +439,18 @@ def _wrap(d: float, box: float, half: float) -> float:
     return d
 
 
-@numba.njit(**_JIT)
+@numba.njit(inline="always", **_JIT)
+def _image(v: float, c: float, box: float, half: float) -> float:
+    """The periodic image of coordinate v nearest to c."""
+    d = v - c
+    if d > half:
+        return v - box
+    if d < -half:
+        return v + box
+    return v
+
+
+@numba.njit(inline="always", **_JIT)
 def _push(a: np.ndarray, n: int, v: int) -> np.ndarray:
     if n == a.shape[0]:
         a = _grow(a, 2 * n)
@@ -428,7 +458,7 @@ def _push(a: np.ndarray, n: int, v: int) -> np.ndarray:
     return a
 
 
-@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
+@numba.njit(inline="always", fastmath=_FAST, **_VEC)
 def _nodes_newton(xi, yi, zi, sx, sy, sz, mm, q):
     """Monopole + quadrupole of the listed nodes at (xi, yi, zi): a / G and phi / G."""
     ax = 0.0
@@ -456,9 +486,10 @@ def _nodes_newton(xi, yi, zi, sx, sy, sz, mm, q):
     return ax, ay, az, phi
 
 
-@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
-def _nodes_short(xi, yi, zi, sx, sy, sz, mm, q, tt, box, r_s):
-    """The same for the truncated kernel erfc(r / 2 r_s) / r, nearest images."""
+@numba.njit(inline="always", fastmath=_FAST, **_VEC)
+def _nodes_short(xi, yi, zi, sx, sy, sz, mm, q, tt, r_s):
+    """The same for the truncated kernel erfc(r / 2 r_s) / r; the nodes' centres of mass at
+    the target's nearest images already (the group's lists are shifted)."""
     ax = 0.0
     ay = 0.0
     az = 0.0
@@ -467,9 +498,6 @@ def _nodes_short(xi, yi, zi, sx, sy, sz, mm, q, tt, box, r_s):
         dx = xi - sx[b]
         dy = yi - sy[b]
         dz = zi - sz[b]
-        dx -= box * np.rint(dx / box)
-        dy -= box * np.rint(dy / box)
-        dz -= box * np.rint(dz / box)
         r2 = dx * dx + dy * dy + dz * dz
         qrx = q[0, b] * dx + q[3, b] * dy + q[4, b] * dz
         qry = q[3, b] * dx + q[1, b] * dy + q[5, b] * dz
@@ -488,7 +516,7 @@ def _nodes_short(xi, yi, zi, sx, sy, sz, mm, q, tt, box, r_s):
     return ax, ay, az, phi
 
 
-@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
+@numba.njit(inline="always", fastmath=_FAST, **_VEC)
 def _pairs_newton(xi, yi, zi, px, py, pz, pm):
     """Newtonian pair terms of the listed particles at (xi, yi, zi) (none closer than h)."""
     ax = 0.0
@@ -510,7 +538,7 @@ def _pairs_newton(xi, yi, zi, px, py, pz, pm):
     return ax, ay, az, phi
 
 
-@numba.njit(inline="always", fastmath=_FAST, cache=True, nogil=True)
+@numba.njit(inline="always", fastmath=_FAST, **_VEC)
 def _pairs_softened(xi, yi, zi, hi, i, px, py, pz, pm, ph, pj):
     """Softened pair terms of the listed particles (slots pj) at target slot i.
 
@@ -563,7 +591,153 @@ def _pairs_softened(xi, yi, zi, hi, i, px, py, pz, pm, ph, pj):
     return ax, ay, az, phi
 
 
-@numba.njit(parallel=True, cache=True, nogil=True, fastmath=_FAST)
+@numba.njit(inline="always", fastmath=_FAST, **_VEC)
+def _pairs_short(xi, yi, zi, hi, i, px, py, pz, pm, ph, pj, r_s, r_cut2):
+    """Short-range pair terms of the listed particles (slots pj, at the target's nearest
+    images) at target slot i, each pair cut at ``r_cut`` (GADGET's per-pair cut).
+
+    One vector pass over the Newtonian pairs (r >= h; the others masked out), then a scalar
+    pass over the few pairs closer than h, with the spline, that drops i itself.
+    """
+    a = 0.5 / r_s
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    phi = 0.0
+    n_soft = 0
+    for j in range(px.shape[0]):
+        dx = xi - px[j]
+        dy = yi - py[j]
+        dz = zi - pz[j]
+        r2 = dx * dx + dy * dy + dz * dz
+        hh = max(hi, ph[j])
+        hh2 = hh * hh
+        n_soft += r2 < hh2
+        keep = 1.0 if (r2 >= hh2 and r2 <= r_cut2) else 0.0
+        rr = max(r2, hh2)
+        inv_r = 1.0 / math.sqrt(rr)
+        x = min(a * rr * inv_r, ERFC_X_MAX)
+        e, gauss = erfc_exp(x)
+        ff = e + 2.0 / _SQRT_PI * x * gauss
+        mr = keep * pm[j] * inv_r
+        mr3 = mr * inv_r * inv_r * ff
+        ax -= mr3 * dx
+        ay -= mr3 * dy
+        az -= mr3 * dz
+        phi -= mr * e
+    if n_soft:
+        for j in range(px.shape[0]):
+            dx = xi - px[j]
+            dy = yi - py[j]
+            dz = zi - pz[j]
+            r2 = dx * dx + dy * dy + dz * dz
+            hh = max(hi, ph[j])
+            if r2 >= hh * hh or r2 > r_cut2 or pj[j] == i:
+                continue
+            f, w = softened(r2, hh)
+            x = a * math.sqrt(r2)
+            e, gauss = erfc_exp(min(x, ERFC_X_MAX))
+            ff = e + 2.0 / _SQRT_PI * x * gauss
+            ax -= pm[j] * f * ff * dx
+            ay -= pm[j] * f * ff * dy
+            az -= pm[j] * f * ff * dz
+            phi -= pm[j] * w * e
+    return ax, ay, az, phi
+
+
+@numba.njit(**_JIT)
+def _collect(
+    itab, node, c, w, hg, theta2, relative, limit, box, r_cut, nodes, far, near
+) -> tuple[int, int, int]:
+    """One group's walk: the accepted nodes, the leaves of Newtonian pairs only and the
+    other leaves into ``nodes``, ``far``, ``near``; their counts, or -1s if one overflowed.
+
+    ``c``, ``w``: the group's box (centre and half-widths), ``hg`` its largest softening,
+    ``limit`` alpha times its smallest |a_old| (the relative criterion's, if ``relative``;
+    else the geometric one with ``theta2``), ``box > 0``:
+    periodic short range cut at ``r_cut``. (A function of its own, writing into arrays it
+    does not resize: growing the lists in the walk's loop cost reference counting per node.)
+    """
+    nn = itab.shape[0]
+    periodic = box > 0.0
+    half = 0.5 * box
+    r_cut2 = r_cut * r_cut
+    cx, cy, cz = c
+    wx, wy, wz = w
+    big = half - r_cut - 2.0 * max(wx, wy, wz)
+    n_nodes = 0
+    n_far = 0
+    n_near = 0
+    n = 0
+    while n < nn:
+        side = node[n, _L]
+        ex = node[n, _CX] - cx
+        ey = node[n, _CY] - cy
+        ez = node[n, _CZ] - cz
+        if periodic:
+            ex = _wrap(ex, box, half)
+            ey = _wrap(ey, box, half)
+            ez = _wrap(ez, box, half)
+        # per-axis gaps between the group's box and the node's cube
+        ex = abs(ex) - wx
+        ey = abs(ey) - wy
+        ez = abs(ez) - wz
+        gx = max(ex - 0.5 * side, 0.0)
+        gy = max(ey - 0.5 * side, 0.0)
+        gz = max(ez - 0.5 * side, 0.0)
+        gap2 = gx * gx + gy * gy + gz * gz
+        if periodic and gap2 > r_cut2:
+            n = itab[n, _NEXT]  # wholly beyond the short-range cut-off
+            continue
+        if relative or not periodic:
+            # the least distance from the group's box to the node's centre of mass
+            dx = node[n, _SX] - cx
+            dy = node[n, _SY] - cy
+            dz = node[n, _SZ] - cz
+            if periodic:
+                dx = _wrap(dx, box, half)
+                dy = _wrap(dy, box, half)
+                dz = _wrap(dz, box, half)
+            dx = max(abs(dx) - wx, 0.0)
+            dy = max(abs(dy) - wy, 0.0)
+            dz = max(abs(dz) - wz, 0.0)
+            r2 = dx * dx + dy * dy + dz * dz
+            if relative:
+                opened = node[n, _M] * side * side > limit * r2 * r2
+            else:
+                opened = side * side > theta2 * r2
+        else:
+            opened = side * side > theta2 * gap2
+        if not opened:
+            lim = BOX_FACTOR * side
+            opened = ex < lim and ey < lim and ez < lim
+        hh = max(hg, node[n, _HMAX])
+        soft = gap2 < hh * hh
+        opened = opened or soft or (periodic and side > big)
+        if not opened:
+            if n_nodes == nodes.shape[0]:
+                return -1, -1, -1
+            nodes[n_nodes] = n
+            n_nodes += 1
+            n = itab[n, _NEXT]
+        elif itab[n, _LEAF]:
+            if soft or periodic:
+                if n_near == near.shape[0]:
+                    return -1, -1, -1
+                near[n_near] = n
+                n_near += 1
+            else:
+                if n_far == far.shape[0]:
+                    return -1, -1, -1
+                far[n_far] = n
+                n_far += 1
+            n = itab[n, _NEXT]
+        else:
+            n += 1  # opened: descend to the first child
+    return n_nodes, n_far, n_near
+
+
+@numba.njit(parallel=True, fastmath=_FAST, **_VEC)
 def _walk(
     x,
     m,
@@ -587,9 +761,11 @@ def _walk(
     Group g holds the targets ``slots[g_lo[g]:g_hi[g]]`` (sorted slots); rows k of acc/pot
     are for slots[k]. ``alpha > 0`` selects the relative criterion with ``a_old[k]`` (|a|
     over G of slots[k]'s particle), else the geometric one with ``theta2 = theta^2``.
-    ``box > 0``: periodic short range with split ``r_s`` and cut-off ``r_cut``.
+    ``box > 0``: periodic short range with split ``r_s`` and cut-off ``r_cut``; every group's
+    box is then narrower than ``box - 2 r_cut`` (:func:`_group_ranges`), so that the image of
+    a listed node or particle nearest to the group's centre is the nearest image for each of
+    its targets wherever a pair lies within r_cut (and beyond half the box, so cut, where not).
     """
-    nn = itab.shape[0]
     periodic = box > 0.0
     half = 0.5 * box
     r_cut2 = r_cut * r_cut
@@ -614,75 +790,32 @@ def _walk(
             a_min = min(a_min, a_old[k])
         cx, cy, cz = 0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1)
         wx, wy, wz = 0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * (z1 - z0)
-        limit = alpha * a_min
-        big = half - r_cut - 2.0 * max(wx, wy, wz)
         # interaction lists: accepted nodes; leaves of Newtonian pairs only; other leaves
-        nodes = np.empty(256, dtype=np.int64)
-        far = np.empty(64, dtype=np.int64)
-        near = np.empty(64, dtype=np.int64)
-        n_nodes = 0
-        n_far = 0
-        n_near = 0
-        n = 0
-        while n < nn:
-            side = node[n, _L]
-            ex = node[n, _CX] - cx
-            ey = node[n, _CY] - cy
-            ez = node[n, _CZ] - cz
-            if periodic:
-                ex = _wrap(ex, box, half)
-                ey = _wrap(ey, box, half)
-                ez = _wrap(ez, box, half)
-            # per-axis gaps between the group's box and the node's cube
-            ex = abs(ex) - wx
-            ey = abs(ey) - wy
-            ez = abs(ez) - wz
-            gx = max(ex - 0.5 * side, 0.0)
-            gy = max(ey - 0.5 * side, 0.0)
-            gz = max(ez - 0.5 * side, 0.0)
-            gap2 = gx * gx + gy * gy + gz * gz
-            if periodic and gap2 > r_cut2:
-                n = itab[n, _NEXT]  # wholly beyond the short-range cut-off
-                continue
-            # the least distance from the group's box to the node's centre of mass
-            dx = node[n, _SX] - cx
-            dy = node[n, _SY] - cy
-            dz = node[n, _SZ] - cz
-            if periodic:
-                dx = _wrap(dx, box, half)
-                dy = _wrap(dy, box, half)
-                dz = _wrap(dz, box, half)
-            dx = max(abs(dx) - wx, 0.0)
-            dy = max(abs(dy) - wy, 0.0)
-            dz = max(abs(dz) - wz, 0.0)
-            r2 = dx * dx + dy * dy + dz * dz
-            if relative:
-                opened = node[n, _M] * side * side > limit * r2 * r2
-            elif periodic:
-                opened = side * side > theta2 * gap2
-            else:
-                opened = side * side > theta2 * r2
-            if not opened:
-                lim = BOX_FACTOR * side
-                opened = ex < lim and ey < lim and ez < lim
-            hh = max(hg, node[n, _HMAX])
-            soft = gap2 < hh * hh
-            opened = opened or soft or (periodic and side > big)
-            if not opened:
-                nodes = _push(nodes, n_nodes, n)
-                n_nodes += 1
-                n = itab[n, _NEXT]
-            elif itab[n, _LEAF]:
-                if soft or periodic:
-                    near = _push(near, n_near, n)
-                    n_near += 1
-                else:
-                    far = _push(far, n_far, n)
-                    n_far += 1
-                n = itab[n, _NEXT]
-            else:
-                n += 1  # opened: descend to the first child
-        # the lists as contiguous columns, so that the sums below run as vector loops
+        cap = 1024
+        while True:
+            nodes = np.empty(cap, dtype=np.int64)
+            far = np.empty(cap, dtype=np.int64)
+            near = np.empty(cap, dtype=np.int64)
+            n_nodes, n_far, n_near = _collect(
+                itab,
+                node,
+                (cx, cy, cz),
+                (wx, wy, wz),
+                hg,
+                theta2,
+                relative,
+                alpha * a_min,
+                box,
+                r_cut,
+                nodes,
+                far,
+                near,
+            )
+            if n_nodes >= 0:
+                break
+            cap *= 4
+        # the lists as contiguous columns, so that the sums below run as vector loops; in a
+        # periodic box at the images nearest to the group's centre
         ns = n_nodes
         nsx = np.empty(ns)
         nsy = np.empty(ns)
@@ -692,9 +825,14 @@ def _walk(
         nt = np.empty(ns)
         for q in range(ns):
             b = nodes[q]
-            nsx[q] = node[b, _SX]
-            nsy[q] = node[b, _SY]
-            nsz[q] = node[b, _SZ]
+            if periodic:
+                nsx[q] = _image(node[b, _SX], cx, box, half)
+                nsy[q] = _image(node[b, _SY], cy, box, half)
+                nsz[q] = _image(node[b, _SZ], cz, box, half)
+            else:
+                nsx[q] = node[b, _SX]
+                nsy[q] = node[b, _SY]
+                nsz[q] = node[b, _SZ]
             nm[q] = node[b, _M]
             for c in range(6):
                 nq[c, q] = node[b, _QXX + c]
@@ -723,22 +861,34 @@ def _walk(
         um = np.empty(nu)
         uh = np.empty(nu)
         uj = np.empty(nu, dtype=np.int64)
-        if not periodic:
-            c = 0
-            for q in range(n_near):
-                for j in range(itab[near[q], _START], itab[near[q], _END]):
+        c = 0
+        for q in range(n_near):
+            for j in range(itab[near[q], _START], itab[near[q], _END]):
+                if periodic:
+                    ux[c] = _image(x[j, 0], cx, box, half)
+                    uy[c] = _image(x[j, 1], cy, box, half)
+                    uz[c] = _image(x[j, 2], cz, box, half)
+                else:
                     ux[c] = x[j, 0]
                     uy[c] = x[j, 1]
                     uz[c] = x[j, 2]
-                    um[c] = m[j]
-                    uh[c] = h[j]
-                    uj[c] = j
-                    c += 1
+                um[c] = m[j]
+                uh[c] = h[j]
+                uj[c] = j
+                c += 1
         for k in range(lo, hi):
             i = slots[k]
             xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+            hi_ = h[i]
             if periodic:
-                ax, ay, az, phi = _nodes_short(xi, yi, zi, nsx, nsy, nsz, nm, nq, nt, box, r_s)
+                # the other leaves: softened pairs with the short range's factors, each cut at
+                # r_cut (GADGET's per-pair cut: the same pair set around every particle, so a
+                # lattice feels no force; summing whole leaves made it depend on the leaf
+                # boundaries)
+                ax, ay, az, phi = _nodes_short(xi, yi, zi, nsx, nsy, nsz, nm, nq, nt, r_s)
+                bx, by, bz, bphi = _pairs_short(
+                    xi, yi, zi, hi_, i, ux, uy, uz, um, uh, uj, r_s, r_cut2
+                )
             else:
                 ax, ay, az, phi = _nodes_newton(xi, yi, zi, nsx, nsy, nsz, nm, nq)
                 bx, by, bz, bphi = _pairs_newton(xi, yi, zi, fx, fy, fz, fm)
@@ -746,42 +896,11 @@ def _walk(
                 ay += by
                 az += bz
                 phi += bphi
-            hi_ = h[i]
-            if periodic:
-                # the other leaves: softened pairs with the short range's factors, each cut at r_cut
-                # (GADGET's per-pair cut: the same pair set around every particle, so a lattice
-                # feels no force; summing whole leaves made it depend on the leaf boundaries)
-                for q in range(n_near):
-                    leaf = near[q]
-                    for j in range(itab[leaf, _START], itab[leaf, _END]):
-                        if j == i:
-                            continue
-                        px = xi - x[j, 0]
-                        py = yi - x[j, 1]
-                        pz = zi - x[j, 2]
-                        px -= box * np.rint(px / box)
-                        py -= box * np.rint(py / box)
-                        pz -= box * np.rint(pz / box)
-                        q2 = px * px + py * py + pz * pz
-                        if q2 > r_cut2:
-                            continue
-                        f, w = softened(q2, max(hi_, h[j]))
-                        ff, fw = _pair_short_range(math.sqrt(q2), r_s)
-                        mj = m[j]
-                        ax -= mj * f * ff * px
-                        ay -= mj * f * ff * py
-                        az -= mj * f * ff * pz
-                        phi -= mj * w * fw
-            else:
                 bx, by, bz, bphi = _pairs_softened(xi, yi, zi, hi_, i, ux, uy, uz, um, uh, uj)
-                ax += bx
-                ay += by
-                az += bz
-                phi += bphi
-            acc[k, 0] = ax
-            acc[k, 1] = ay
-            acc[k, 2] = az
-            pot[k] = phi
+            acc[k, 0] = ax + bx
+            acc[k, 1] = ay + by
+            acc[k, 2] = az + bz
+            pot[k] = phi + bphi
 
 
 def _evaluate(
@@ -799,9 +918,11 @@ def _evaluate(
     slots = tree.rank[targets]
     walk_order = np.argsort(slots, kind="stable")  # walk in tree order: neighbours share nodes
     s = np.ascontiguousarray(slots[walk_order])
-    groups = _group_nodes(tree.itab, group_size)
-    g_lo = np.searchsorted(s, tree.itab[groups, _START])
-    g_hi = np.searchsorted(s, tree.itab[groups, _END])
+    # periodic: groups narrower than box - 2 r_cut (see _walk)
+    max_side = box - 2.0 * r_cut if box > 0.0 else np.inf
+    lo, hi = _group_ranges(tree.itab, tree.node, group_size, max_side)
+    g_lo = np.searchsorted(s, lo)
+    g_hi = np.searchsorted(s, hi)
     keep = g_hi > g_lo
     g_lo = np.ascontiguousarray(g_lo[keep])
     g_hi = np.ascontiguousarray(g_hi[keep])

@@ -1,5 +1,6 @@
 """The softened pair kernel and the direct sum against analytic results."""
 
+import math
 import re
 
 import astropy.constants as const
@@ -11,7 +12,13 @@ from scipy.integrate import quad
 from hydrotools.errors import InputError
 from hydrotools.gravity import accelerations
 from hydrotools.gravity.direct import direct_sum
-from hydrotools.gravity.kernel import SPLINE_PER_PLUMMER, short_range, softened
+from hydrotools.gravity.kernel import (
+    ERFC_X_MAX,
+    SPLINE_PER_PLUMMER,
+    erfc_exp,
+    short_range,
+    softened,
+)
 from hydrotools.sph.kernels import CUBIC, kernel_values
 
 
@@ -69,6 +76,16 @@ def test_short_range_factors_are_the_erfc_split(r):
     ff, fw = short_range(r, r_s)
     assert ff / r**2 == pytest.approx(-(phi(r + d) - phi(r - d)) / (2 * d), rel=1e-8)
     assert 0.0 < fw < 1.0 and ff > fw
+
+
+def test_polynomial_erfc_and_gauss():
+    # the tree's vectorisable erfc and exp(-x^2) against libm's over the fitted range: the fit
+    # is good to 2.8e-13 and the six squarings of exp to 2.2e-14 (measured); bounds 1e-12
+    x = np.linspace(0.0, ERFC_X_MAX, 4001)
+    got = np.array([erfc_exp(v) for v in x])
+    ref_erfc = np.array([math.erfc(v) for v in x])
+    np.testing.assert_allclose(got[:, 0], ref_erfc, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(got[:, 1], np.exp(-x * x), rtol=1e-12, atol=0)
 
 
 def test_two_particles():

@@ -138,7 +138,8 @@ def test_short_range_kernel_derivatives(r):
     # (step 1e-6 r: truncation ~1e-12, round-off ~1e-10 relative): tolerance 1e-7
     r_s, d = 0.05, 1e-6 * r
     g, d1, d2, d3 = tree._erfc_derivatives(r, r_s)
-    assert g == pytest.approx(short_range(r, r_s)[1] / r, rel=1e-14)
+    # the walk's erfc is kernel.erfc_exp's polynomial, 2.8e-13 from libm's at most
+    assert g == pytest.approx(short_range(r, r_s)[1] / r, rel=1e-12)
     gp = [tree._erfc_derivatives(r + s * d, r_s) for s in (1, -1)]
     assert d1 == pytest.approx((gp[0][0] - gp[1][0]) / (2 * d) / r, rel=1e-7)
     assert d2 == pytest.approx((gp[0][1] - gp[1][1]) / (2 * d) / r, rel=1e-7)
@@ -237,3 +238,18 @@ def test_tree_refuses_a_periodic_box():
     pos = np.random.default_rng(0).uniform(size=(10, 3))
     with pytest.raises(InputError, match="treepm"):
         accelerations(pos, np.ones(10), 0.01, box=1.0, method="tree")
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
+def test_short_range_same_bits_on_any_thread_count(periodic_set):
+    pos, mass, h, targets, r_s = periodic_set
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = tree.short_range(pos, mass, h, targets, 1.0, r_s, 4.5 * r_s)
+        numba.set_num_threads(2)
+        two = tree.short_range(pos, mass, h, targets, 1.0, r_s, 4.5 * r_s)
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(one[0], two[0])
+    np.testing.assert_array_equal(one[1], two[1])
