@@ -4,6 +4,6 @@ A layer beside :mod:`hydrotools.sph` that knows nothing of SPH: the SPH engine c
 """
 
 from hydrotools.gravity import treepm as _treepm  # noqa: F401  (registers METHODS['treepm'])
-from hydrotools.gravity.solver import METHODS, Forces, Solver, accelerations
+from hydrotools.gravity.solver import METHODS, PARTS, Forces, Solver, accelerations
 
-__all__ = ["METHODS", "Forces", "Solver", "accelerations"]
+__all__ = ["METHODS", "PARTS", "Forces", "Solver", "accelerations"]

@@ -4,7 +4,8 @@
 from :class:`Solver` (the ``gravity.solver`` section of SPH run configs: one declaration, one
 default, one check per setting) and calls the method's kernel. Methods are registered in
 :data:`METHODS` by name; each is a function ``(pos, mass, h, targets, box, solver, old_acc)``
-returning accelerations and potentials over G.
+returning accelerations and potentials over G; TreePM's also takes ``part`` (its short-range
+or long-range part alone, :data:`PARTS`).
 """
 
 from __future__ import annotations
@@ -58,6 +59,11 @@ class Solver:
     def split_scale(self, box: float) -> float:
         """TreePM's r_s = ASMTH x box / PMGRID (length of the box)."""
         return self.asmth * box / self.mesh
+
+
+#: what ``accelerations(..., part=)`` returns: the whole force, or TreePM's tree (short-range)
+#: or mesh (long-range) part alone (Springel 2005, section 3.1; the two sum to the whole)
+PARTS = ("both", "short", "long")
 
 
 class Forces(NamedTuple):
@@ -117,6 +123,7 @@ def accelerations(
     method: str = "tree",
     targets: np.ndarray | None = None,
     old_acc: np.ndarray | None = None,
+    part: str = "both",
     **settings: Any,
 ) -> Forces:
     """Gravitational accelerations and potentials of a particle set.
@@ -141,7 +148,16 @@ def accelerations(
         The particles whose forces are wanted (all by default); every particle is a source.
     old_acc : ndarray, shape (N, 3), optional
         The previous step's accelerations of all particles, for the relative opening
-        criterion (in the units of the result).
+        criterion (in the units of the result; with TreePM the total, long range included,
+        as GADGET uses it).
+    part : str
+        ``both`` (the force), or with ``treepm`` one part alone: ``short``, the tree's
+        erfc-truncated sum over the particles within ``rcut`` r_s (no mesh is made), or
+        ``long``, the mesh's (no tree is built). ``short`` plus ``long`` is ``both`` to
+        round-off, potentials included (each part has zero mean per mass: the short range's
+        mean as cut is added to it, the mesh's self-potential taken from the long). For
+        GADGET's split time steps (Springel 2005, section 4): the long range of every
+        particle once per PM step, the short range of the active particles every step.
     **settings
         The other fields of :class:`Solver` (``theta``, ``opening``, ``err_tol_force``,
         ``mesh``, ``assignment``, ``asmth``, ``rcut``).
@@ -195,9 +211,16 @@ def accelerations(
     solver = Solver(method=method, **settings)
     if solver.method not in METHODS:
         raise InputError(f"gravity method {solver.method!r} is not available")
+    if part not in PARTS:
+        raise InputError(f"part must be one of {', '.join(PARTS)}, got {part!r}")
+    split = {}
+    if part != "both":
+        if solver.method != "treepm":
+            raise InputError(f"part={part!r} splits TreePM's force; method {method!r} has none")
+        split = {"part": part}
     h = np.ascontiguousarray(SPLINE_PER_PLUMMER * eps)
     acc, pot = METHODS[solver.method](
-        np.ascontiguousarray(x), np.ascontiguousarray(m), h, idx, side, solver, old_acc
+        np.ascontiguousarray(x), np.ascontiguousarray(m), h, idx, side, solver, old_acc, **split
     )
     acc *= g
     pot *= g

@@ -93,8 +93,15 @@ _VEC = {"cache": True, "nogil": True, "error_model": "numpy"}
 LEAF_SIZE = 8
 
 #: most particles in a group of targets that share one walk (Barnes 1990): the largest
-#: nodes holding at most this many
+#: nodes holding at most this many; for the open walk (fastest or within 25% of the fastest
+#: of 64-512 on 1e5 uniform and clustered sets, 1% and all of them targets)
 GROUP_SIZE = 256
+
+#: the same for TreePM's short-range walk, whose lists end at r_cut: a group's list grows
+#: with its width, so smaller groups pay (benchmarks/bench_treepm.py: 16-256 on the 2 x 16^3
+#: and 2 x 32^3 boxes at z = 49 and GADGET-4's at z = 1, 1% to all of them targets: 64 was
+#: fastest or within 10% of it in every case, 256 up to 1.8x slower)
+SHORT_GROUP_SIZE = 64
 
 #: GADGET's box check: a node is opened when the target is within this many sides of its centre
 BOX_FACTOR = 0.6
@@ -1025,7 +1032,7 @@ def short_range(
     err_tol_force: float = 0.005,
     old_acc: np.ndarray | None = None,
     leaf_size: int = LEAF_SIZE,
-    group_size: int = GROUP_SIZE,
+    group_size: int = SHORT_GROUP_SIZE,
 ) -> tuple[np.ndarray, np.ndarray]:
     """TreePM's short-range accelerations and potentials over G in a periodic box.
 

@@ -62,6 +62,7 @@ def treepm(
     box: float,
     solver: _solver.Solver,
     old_acc: np.ndarray | None = None,
+    part: str = "both",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Periodic accelerations and potentials over G by TreePM (``METHODS["treepm"]``).
 
@@ -80,6 +81,10 @@ def treepm(
     old_acc : ndarray, shape (M, 3), optional
         The previous step's total accelerations over G, for the tree's relative opening
         criterion (``solver.opening == "relative"``).
+    part : str
+        ``both``; or ``short``: the tree's part alone, its potential plus the mean of the
+        short range as cut (zero mean per mass); or ``long``: the mesh's part alone, its
+        potential less the particle's own mesh self-potential. ``short + long = both``.
 
     Returns
     -------
@@ -92,7 +97,10 @@ def treepm(
         raise InputError("method treepm needs a periodic box (box=...); use tree for open ones")
     check_mesh(box, solver)
     r_s = solver.split_scale(box)
-    acc_l, pot_l = long_range(pos, mass, targets, box, solver.mesh, r_s, solver.assignment)
+    self_term = mass[targets] / (math.sqrt(math.pi) * r_s)
+    if part == "long":
+        acc, pot = long_range(pos, mass, targets, box, solver.mesh, r_s, solver.assignment)
+        return acc, pot + self_term
     acc_s, pot_s = short_range(
         pos,
         mass,
@@ -106,7 +114,9 @@ def treepm(
         old_acc=old_acc if solver.opening == "relative" else None,
     )
     background = 4.0 * math.pi * _truncated_mean(solver.rcut * r_s, r_s) / box**3 * mass.sum()
-    self_term = mass[targets] / (math.sqrt(math.pi) * r_s)
+    if part == "short":
+        return acc_s, pot_s + background
+    acc_l, pot_l = long_range(pos, mass, targets, box, solver.mesh, r_s, solver.assignment)
     return acc_l + acc_s, pot_l + pot_s + background + self_term
 
 

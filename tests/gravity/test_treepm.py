@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from hydrotools.errors import ConfigError, InputError
-from hydrotools.gravity import Solver, accelerations, samples
+from hydrotools.gravity import Solver, accelerations, samples, treepm
 from hydrotools.gravity.ewald import ewald_sum
-from hydrotools.gravity.kernel import SPLINE_PER_PLUMMER
+from hydrotools.gravity.kernel import SPLINE_PER_PLUMMER, short_range
 
 R_S = Solver().split_scale(1.0)  # 1.25 / 64 of the box
 
@@ -161,3 +161,60 @@ def test_pair_beyond_the_cut_loses_the_erfc_factor(r):
     assert _rel(got.acc, ref).max() == pytest.approx(dropped, rel=0.2)
     wide = accelerations(pos, np.ones(2), 1e-5, box=1.0, method="treepm", rcut=7.0)
     assert _rel(wide.acc, ref).max() < 1e-3
+
+
+def test_short_plus_long_is_both(monkeypatch):
+    # GADGET's split time steps call the two parts apart: each part is the very array the
+    # whole sums, so the accelerations add up bit for bit; the potentials' constants (the
+    # short range's mean, the mesh's self-potential) are added in another order: round-off
+    rng = np.random.default_rng(5)
+    pos, mass = samples.clustered(2000, rng)
+    targets = np.sort(rng.choice(2000, 50, replace=False))
+    kw = {"box": 1.0, "method": "treepm", "targets": targets, "mesh": 32}
+    both = accelerations(pos, mass, 1e-3, **kw)
+    short = accelerations(pos, mass, 1e-3, part="short", **kw)
+    long = accelerations(pos, mass, 1e-3, part="long", **kw)
+    np.testing.assert_array_equal(short.acc + long.acc, both.acc)
+    np.testing.assert_allclose(short.pot + long.pot, both.pot, rtol=1e-13)
+
+    # each part computes only its own half: no mesh for the short range, no tree for the long
+    def refuse(*args, **kwargs):
+        raise AssertionError("computed the other part")
+
+    monkeypatch.setattr(treepm, "long_range", refuse)
+    np.testing.assert_array_equal(accelerations(pos, mass, 1e-3, part="short", **kw).acc, short.acc)
+    monkeypatch.undo()
+    monkeypatch.setattr(treepm, "short_range", refuse)
+    np.testing.assert_array_equal(accelerations(pos, mass, 1e-3, part="long", **kw).acc, long.acc)
+
+
+@pytest.mark.parametrize("r", [R_S, 2 * R_S, 8 * R_S, 0.3])
+def test_long_range_alone_is_ewald_less_the_short_range(r):
+    # the mesh's part alone is the periodic force less the erfc-truncated pair force of the
+    # nearest image (kernel.short_range, uncut): to the mesh's own error, the pair test's 1e-3
+    # of the whole force (measured 3.7e-4 at most at 2-4 r_s); its potential likewise is the
+    # Ewald potential less the short range's, -m erfc(r / 2 r_s) / r plus its mean as cut
+    # (treepm's background), to the mesh's 1e-4 of m / r_s
+    e = np.array([0.48, -0.31, 0.82]) / np.linalg.norm([0.48, -0.31, 0.82])
+    x0 = np.array([0.2137, 0.4311, 0.6071])
+    pos = np.array([x0, np.mod(x0 + r * e, 1.0)])
+    m = np.array([1.0, 2.0])
+    h = SPLINE_PER_PLUMMER * 1e-5
+    ref_acc, ref_pot = ewald_sum(pos, m, h, [0, 1], 1.0)
+    ff, fw = short_range(r, R_S)
+    d = np.array([-r * e, r * e])  # x_i - x_j of each particle's partner
+    short_acc = -(m[::-1] * ff / r**3)[:, None] * d
+    got = accelerations(pos, m, 1e-5, box=1.0, method="treepm", part="long")
+    err = np.linalg.norm(got.acc - (ref_acc - short_acc), axis=1) / np.linalg.norm(ref_acc, axis=1)
+    assert err.max() < 1e-3
+    background = 4.0 * math.pi * treepm._truncated_mean(4.5 * R_S, R_S) * m.sum()
+    short_pot = -m[::-1] * fw / r + background
+    assert np.abs(got.pot - (ref_pot - short_pot)).max() < 1e-4 * 2.0 / R_S
+
+
+def test_part_needs_treepm():
+    pos = np.random.default_rng(0).uniform(size=(10, 3))
+    with pytest.raises(InputError, match="splits TreePM"):
+        accelerations(pos, np.ones(10), 0.01, method="tree", part="short")
+    with pytest.raises(InputError, match="part must be one of"):
+        accelerations(pos, np.ones(10), 0.01, box=1.0, method="treepm", part="mesh")
