@@ -217,6 +217,13 @@ class GravityConfig:
     eta: float = param(
         0.025, doc="time step sqrt(2 eta epsilon / |a|) (ErrTolIntAccuracy)", check=positive
     )
+    max_rms_displacement: float = param(
+        0.2,
+        doc="comoving TreePM runs with individual steps: the long-range (PM) step moves the "
+        "particles by at most this fraction of min(asmth, mean spacing) at their rms velocity "
+        "(MaxRMSDisplacementFac)",
+        check=positive,
+    )
     softening: Softening = section(Softening)
     max_physical_softening: MaxPhysicalSoftening = section(MaxPhysicalSoftening)
     solver: Solver = section(Solver)

@@ -46,6 +46,11 @@ from hydrotools.units import UnitSystem
 GRAV_ACC = "grav_acc"
 POTENTIAL = "potential"
 EXTERNAL_POTENTIAL = "external_potential"
+#: GADGET's split time steps (comoving TreePM runs with individual steps): while the long
+#: range is kicked on its own PM step, every set keeps it here, (N, 3) and (N,), and
+#: ``acc`` / ``GRAV_ACC`` / ``POTENTIAL`` hold the short range alone
+LONG_ACC = "long_range_acc"
+LONG_POTENTIAL = "long_range_potential"
 
 
 class Gravity:
@@ -101,18 +106,31 @@ class Gravity:
         eps += [np.full(s.n, self.softening_of(name)) for name, s in self.sets.items()]
         return np.concatenate(eps)
 
+    @property
+    def splits(self) -> bool:
+        """Whether the solver's force has a short and a long part (TreePM) that split time
+        steps can kick apart."""
+        return self.cfg.self_gravity and self.settings["method"] == "treepm"
+
     def forces(
         self,
         p: Particles,
         gas: np.ndarray | None = None,
         others: list[np.ndarray] | None = None,
+        part: str = "both",
     ) -> None:
         """New gravitational forces of the gas particles ``gas`` and of the rows ``others``
         (one index array per collisionless set) of the other sets; all of them when None.
 
         ``p.acc`` of those gas particles must hold their new hydrodynamic accelerations
         (:func:`hydrotools.sph.step.compute_forces`): the gravitational ones are added.
+        ``part``: ``both``, or TreePM's ``short`` range (with the external potential) as
+        above, or its ``long`` range alone, written to :data:`LONG_ACC` and
+        :data:`LONG_POTENTIAL` of every set (``acc`` untouched; :meth:`split_off`).
         """
+        if part == "long":
+            self._long_forces(p)
+            return
         sets = [p, *self.collisionless]
         if gas is None:
             gas = np.arange(p.n)
@@ -130,8 +148,8 @@ class Gravity:
             pos = np.concatenate([s.pos for s in sets])
             mass = np.concatenate([s.mass for s in sets])
             old = None
-            if self.cfg.solver.opening == "relative":
-                old = np.concatenate([self._grav_acc(s) for s in sets])
+            if self.cfg.solver.opening == "relative":  # the total, long range included
+                old = np.concatenate([self._grav_acc(s) + _long(s) for s in sets])
                 old = old if np.any(old) else None  # geometric until a first force exists
             settings = {k: v for k, v in self.settings.items() if k != "method"}
             f = accelerations(
@@ -143,6 +161,7 @@ class Gravity:
                 method=self.settings["method"],
                 targets=idx,
                 old_acc=old,
+                part=part,
                 **settings,
             )
             acc, pot = f.acc, f.pot
@@ -165,6 +184,66 @@ class Gravity:
             else:
                 s.acc[t] = a
             start = stop
+
+    def _long_forces(self, p: Particles) -> None:
+        sets = [p, *self.collisionless]
+        settings = {k: v for k, v in self.settings.items() if k != "method"}
+        f = accelerations(
+            np.concatenate([s.pos for s in sets]),
+            np.concatenate([s.mass for s in sets]),
+            self._softenings(p),
+            G=self.G,
+            box=self.box,
+            method="treepm",
+            part="long",
+            **settings,
+        )
+        start = 0
+        for s in sets:
+            s.extra[LONG_ACC] = f.acc[start : start + s.n]
+            s.extra[LONG_POTENTIAL] = f.pot[start : start + s.n]
+            start += s.n
+
+    def split_off(self, p: Particles) -> None:
+        """Start split time steps: the long range of every particle into :data:`LONG_ACC`
+        (a PM force now), taken out of the totals ``acc``, ``GRAV_ACC`` and ``POTENTIAL``,
+        which keep the short range (forces current, as a step leaves them)."""
+        self._long_forces(p)
+        for s in [p, *self.collisionless]:
+            self._ensure(s)
+            long, pot = s.extra[LONG_ACC], s.extra[LONG_POTENTIAL]
+            s.acc = s.acc - long
+            if isinstance(s, Particles):
+                s.extra[GRAV_ACC] = s.extra[GRAV_ACC] - long
+            s.extra[POTENTIAL] = s.extra[POTENTIAL] - pot
+
+    def join(self, p: Particles) -> None:
+        """End split time steps: the long range added back into the totals (synchronised
+        particles, every force current) and its entries removed."""
+        for s in [p, *self.collisionless]:
+            long, pot = s.extra.pop(LONG_ACC), s.extra.pop(LONG_POTENTIAL)
+            s.acc = s.acc + long
+            if isinstance(s, Particles):
+                s.extra[GRAV_ACC] = s.extra[GRAV_ACC] + long
+            s.extra[POTENTIAL] = s.extra[POTENTIAL] + pot
+
+    def pm_step_log_a(self, p: Particles, a: float, hubble: float) -> float:
+        """GADGET-2's long-range step in ln a (Springel 2005, section 4; its
+        ``find_long_range_step_constraint``): d ln a = MaxRMSDisplacementFac a^2 H
+        min(asmth, d_mean) / w_rms per set, w the canonical velocity (dx/d ln a = w / (a^2
+        H)), d_mean its mean comoving spacing, asmth the mesh's split scale r_s; the
+        smallest over the sets."""
+        r_s = Solver(**self.settings).split_scale(self.box)
+        out = np.inf
+        for s in [p, *self.collisionless]:
+            if not s.n:
+                continue
+            w_rms = float(np.sqrt(np.mean(np.sum(s.vel * s.vel, axis=1))))
+            d_mean = self.box / s.n ** (1.0 / 3.0)
+            if w_rms > 0.0:
+                fac = self.cfg.max_rms_displacement
+                out = min(out, fac * a * a * hubble * min(r_s, d_mean) / w_rms)
+        return out
 
     @staticmethod
     def _grav_acc(s: Particles | Collisionless) -> np.ndarray:
@@ -215,11 +294,12 @@ class Gravity:
         """The physical gravitational time steps of :meth:`comoving_time_step` of the rows
         ``idx`` of one set (all when None) [internal time; individual steps in ln a]."""
         idx = np.arange(s.n) if idx is None else idx
+        long = _long(s)[idx]  # split steps: the total, as GADGET takes it
         if isinstance(s, Particles):
             g = s.extra[GRAV_ACC][idx]
-            acc = g / a**2 + (s.acc[idx] - g) / a ** (3.0 * gamma - 2.0)
+            acc = (g + long) / a**2 + (s.acc[idx] - g) / a ** (3.0 * gamma - 2.0)
         else:
-            acc = s.acc[idx] / a**2
+            acc = (s.acc[idx] + long) / a**2
         return self._comoving_steps(acc, ptype, a)
 
     def _comoving_steps(self, acc: np.ndarray, ptype: str, a: float) -> np.ndarray:
@@ -234,5 +314,12 @@ class Gravity:
         for s in [p, *self.collisionless]:
             if s.n and POTENTIAL in s.extra:
                 e += 0.5 * float(np.dot(s.mass, s.extra[POTENTIAL]))
+                if LONG_POTENTIAL in s.extra:
+                    e += 0.5 * float(np.dot(s.mass, s.extra[LONG_POTENTIAL]))
                 e += float(np.dot(s.mass, s.extra[EXTERNAL_POTENTIAL]))
         return e
+
+
+def _long(s: Particles | Collisionless) -> np.ndarray | float:
+    """The long-range acceleration a set holds under split time steps (0 otherwise)."""
+    return s.extra[LONG_ACC] if LONG_ACC in s.extra else np.zeros((s.n, 3))

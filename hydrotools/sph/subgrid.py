@@ -268,13 +268,13 @@ def _inherit_gravity(stars: Stars, p: Particles, k: np.ndarray) -> None:
     """New stars (the last ``k.size`` rows of ``stars``) take the gravitational acceleration and
     potentials their gas particles ``k`` had (at the same place: current where the gas's
     forces are, as individual time steps need for the stars' first kick)."""
-    from hydrotools.sph.gravity import EXTERNAL_POTENTIAL, GRAV_ACC, POTENTIAL
+    from hydrotools.sph import gravity as g
 
-    if GRAV_ACC not in p.extra:
+    if g.GRAV_ACC not in p.extra:
         return
     new = slice(stars.n - k.size, stars.n)
-    stars.acc[new] = p.extra[GRAV_ACC][k]
-    for name in (POTENTIAL, EXTERNAL_POTENTIAL):
+    stars.acc[new] = p.extra[g.GRAV_ACC][k]
+    for name in (g.POTENTIAL, g.EXTERNAL_POTENTIAL, g.LONG_ACC, g.LONG_POTENTIAL):
         if name in stars.extra and name in p.extra:
             stars.extra[name][new] = p.extra[name][k]
 

@@ -462,6 +462,21 @@ class _LnaTimeline:
         self.a0, self.a1 = a0, a1
         self.span = math.log(a1 / a0)
         self.tick = self.span / 2.0**MAX_BIN
+        #: split time steps (:func:`advance_comoving`): the long-range (PM) step's bin and
+        #: start tick; no particle's bin is below it (0: no split, no bound)
+        self.pm_bin = 0
+        self.pm_start = 0
+        self.split = False
+
+    @property
+    def pm_end(self) -> int:
+        """The tick at which the current PM step ends."""
+        return self.pm_start + (1 << (MAX_BIN - self.pm_bin))
+
+    @property
+    def pm_mid(self) -> float:
+        """The middle tick of the current PM step (where its two long-range kicks meet)."""
+        return self.pm_start + 0.5 * 2.0 ** (MAX_BIN - self.pm_bin)
 
     def a(self, t: float) -> float:
         """The scale factor at tick ``t`` (a float: a step's middle may be half a tick)."""
@@ -536,7 +551,7 @@ def _lna_bins(s, name, prm, tl, gravity, idx, a, cap, now=None, physics=None) ->
         if physics is not None:
             dt = np.minimum(dt, physics.time_steps(idx))
     dlna = np.minimum(float(tl.bg.hubble(a)) * dt, cap)
-    b = _bins_of(dlna, tl.span, s.ids[idx])
+    b = np.maximum(_bins_of(dlna, tl.span, s.ids[idx]), tl.pm_bin)  # within the PM step
     return b if now is None else _align(b, now)
 
 
@@ -572,6 +587,10 @@ def advance_comoving(
     a0 = p.time
     gas = np.arange(p.n)
     others = list(gravity.sets.items())
+    tl.split = gravity.splits
+    if tl.split:
+        gravity.split_off(p)
+        _open_pm(p, gravity, tl, 0, max_step_log_a)
     if p.n:
         p.extra[TIME_BIN] = _lna_bins(
             p, "gas", prm, tl, gravity, gas, a0, max_step_log_a, physics=physics
@@ -607,7 +626,29 @@ def advance_comoving(
             on_step(bg.time_between(a_prev, p.time), updated)
         if steps > max_steps:
             raise ConvergenceError(f"more than max_steps = {max_steps} steps")
+    if tl.split:
+        gravity.join(p)
     return steps
+
+
+def _open_pm(p, gravity, tl, now, cap) -> None:
+    """Open a PM step at the tick ``now`` (every particle synchronised, its long range
+    current): its bin from the long-range step criterion (at most ``cap`` in ln a), and the
+    opening long-range kick of every set to the step's middle."""
+    a = tl.a(now)
+    dlna = min(cap, gravity.pm_step_log_a(p, a, float(tl.bg.hubble(a))))
+    tl.pm_bin = int(_align(_bins_of(np.array([dlna]), tl.span, np.array([-1])), now)[0])
+    tl.pm_start = now
+    _kick_long(p, gravity, tl, float(now), tl.pm_mid)
+
+
+def _kick_long(p, gravity, tl, t0, t1) -> None:
+    """The long-range kick w += g_long F_grav(t0, t1) of every particle of every set."""
+    from hydrotools.sph.gravity import LONG_ACC
+
+    f = float(tl.factor("gravkick_factor", t0, t1))
+    for s in [p, *gravity.collisionless]:
+        s.vel += s.extra[LONG_ACC] * f
 
 
 def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap, physics=None) -> int:
@@ -617,19 +658,21 @@ def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap, physics=None
     ends = _ends(p)
     active = np.nonzero(ends == now)[0]
     if active.size:
-        vel, thermal = p.vel.copy(), p.thermal.copy()
-        every = np.arange(p.n)
-        _kick_gas(p, tl, every, _mid(p, every), float(now), vel, thermal)  # predicted
+        vel, thermal = _predicted_comoving(p, tl, gravity, now)
         compute_forces(p, prm, vel, thermal, active=active, grid=grid, expansion=ex)
     others = list(gravity.sets.items())
     sets = [s for _, s in others]
     due = [np.nonzero(_ends(s) == now)[0] for _, s in others]
-    gravity.forces(p, active, due)
+    gravity.forces(p, active, due, part="short" if tl.split else "both")
     for (_, s), idx in zip(others, due, strict=True):
         _kick_dm(s, tl, idx, _mid(s, idx), float(now))  # closing half kick
     n_forces = active.size + sum(idx.size for idx in due)
     time_bin, step_start = p.extra[TIME_BIN], p.extra[STEP_START]
     _kick_gas(p, tl, active, _mid(p, active), float(now))  # closing half kick
+    pm_sync = tl.split and now == tl.pm_end  # everyone is active: the mesh force anew
+    if pm_sync:
+        gravity.forces(p, part="long")
+        _kick_long(p, gravity, tl, tl.pm_mid, float(now))  # closing long-range half kick
     if physics is not None and active.size:
         dt = tl.factor("time_between", step_start[active], float(now))
         n0 = p.n
@@ -641,6 +684,8 @@ def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap, physics=None
         due = [np.concatenate([d, b]) for d, b in zip(due, born, strict=True)]
     if now == 1 << MAX_BIN:
         return n_forces
+    if pm_sync:
+        _open_pm(p, gravity, tl, now, cap)
     for (name, s), idx in zip(others, due, strict=True):
         _open_lna(s, name, prm, tl, gravity, idx, a, cap, now)
     if not active.size:
@@ -658,13 +703,12 @@ def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap, physics=None
     m_old = _mid(p, woken)
     m_new = step_start[woken] + 0.5 * (now - step_start[woken])
     _kick_gas(p, tl, woken, m_old, m_new)
-    vel, thermal = p.vel.copy(), p.thermal.copy()
-    every = np.arange(p.n)
-    mids = _mid(p, every)
+    mids = _mid(p, np.arange(p.n))
     mids[woken] = m_new
-    _kick_gas(p, tl, every, mids, float(now), vel, thermal)
+    vel, thermal = _predicted_comoving(p, tl, gravity, now, mids)
     compute_forces(p, prm, vel, thermal, active=woken, grid=grid, expansion=ex)
-    gravity.forces(p, woken, [np.zeros(0, dtype=np.int64) for _ in others])
+    none = [np.zeros(0, dtype=np.int64) for _ in others]
+    gravity.forces(p, woken, none, part="short" if tl.split else "both")
     _kick_gas(p, tl, woken, m_new, float(now))
     n_forces += woken.size
     if physics is not None:
@@ -679,6 +723,21 @@ def _close_and_reopen_comoving(p, prm, tl, gravity, now, grid, cap, physics=None
     step_start[woken] = now
     _kick_gas(p, tl, woken, float(now), _mid(p, woken))
     return n_forces
+
+
+def _predicted_comoving(p, tl, gravity, now, mids=None):
+    """Velocities and thermal variables of every gas particle predicted to the tick ``now``
+    from the middles ``mids`` of their steps (their own by default), the long range's kick
+    from the PM step's middle added under split steps."""
+    vel, thermal = p.vel.copy(), p.thermal.copy()
+    every = np.arange(p.n)
+    mids = _mid(p, every) if mids is None else mids
+    _kick_gas(p, tl, every, mids, float(now), vel, thermal)
+    if tl.split:
+        from hydrotools.sph.gravity import LONG_ACC
+
+        vel += p.extra[LONG_ACC] * float(tl.factor("gravkick_factor", tl.pm_mid, float(now)))
+    return vel, thermal
 
 
 def _open_lna(s, name, prm, tl, gravity, idx, a, cap, now) -> None:
