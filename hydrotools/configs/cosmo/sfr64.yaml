@@ -20,6 +20,7 @@ cosmology:
 scheme:
   n_ngb: 64
   courant: 0.3
+  time_steps: individual # GADGET's: power-of-two steps in ln a, the PM step split off
 gravity:
   enabled: true
   softening:
