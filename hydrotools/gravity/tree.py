@@ -19,12 +19,15 @@ node's particles are one contiguous slice ``[start, end)`` of the sorted arrays:
   the parallel-axis theorem from the children above; the node's cube (centre, side l) and the
   largest softening support inside, ``h_max``.
 * **Walk** (:func:`_walk`), grouped (Barnes 1990, as GADGET-4 and pytreegrav do): the targets
-  are split into groups, the largest nodes holding at most ``GROUP_SIZE`` particles; each
-  group walks the tree once from the root, against the box bounding its targets, and lists
-  the nodes it accepts and the leaves it opens; then each target sums those lists (contiguous
-  columns, vector loops). A node is *accepted* — its multipole used — unless one of these
-  opens it, each tested for the nearest point of the group's box, so that it holds for every
-  target in it (a single-target group is the classic per-particle walk):
+  are split into groups, the largest nodes holding at most ``GROUP_SIZE`` particles
+  (``SHORT_GROUP_SIZE`` for the periodic short range); each group walks the tree once from the
+  root, against the box bounding its targets, and lists the nodes it accepts and the leaves it
+  opens (:func:`_collect`); then each target sums those lists (contiguous columns, vector
+  loops: numba's ``error_model="numpy"``, whose divisions carry no zero check, was what let
+  LLVM vectorise them at all, 1.4-2x on the open walk). A node is *accepted* — its multipole
+  used — unless one of these opens it, each tested for the nearest point of the group's box,
+  so that it holds for every target in it (a single-target group is the classic per-particle
+  walk):
 
   - geometric criterion (Barnes & Hut; Springel 2005, eq. 18 with theta = ErrTolTheta):
     ``l / r > theta``, r the distance to the centre of mass;
@@ -43,7 +46,11 @@ node's particles are one contiguous slice ``[start, end)`` of the sorted arrays:
   leaf adds its particles' softened pair terms.
 
 * **Periodic short range** (:func:`short_range`, for TreePM, Springel 2005, section 3.1): every
-  node and particle is taken at its nearest image, a node whose cube lies farther than
+  node and particle is taken at its nearest image (the one nearest the group's centre, shifted
+  when the lists are gathered: a group is narrower than ``box - 2 r_cut``, so for every pair
+  within r_cut that is each target's nearest image, and the sums need no rounding per pair),
+  its erfc and exp from the polynomials of :func:`hydrotools.gravity.kernel.erfc_exp` (libm's
+  calls kept the loops scalar: the walk ran 3-4.5x slower), a node whose cube lies farther than
   ``r_cut = RCUT r_s`` from the group's box is skipped, and pair terms carry the erfc factors
   of :func:`hydrotools.gravity.kernel.short_range`, each pair cut at r_cut as in GADGET, so that
   every particle sees the same pair set about it (a lattice then feels no force; summing a
