@@ -30,9 +30,12 @@ gravity:
     gas: 10.4            # comoving kpc/h
     dark_matter: 10.4
     stars: 10.4
-  solver:
+  solver:                # GADGET-4's run: TypeOfOpeningCriterion 1, ErrTolForceAcc 0.005
     method: treepm
     mesh: 64
+    opening: relative
+    err_tol_force: 0.005
+    theta: 0.7           # the first step's geometric criterion (ErrTolTheta)
 physics:
   cooling: direct
   gas:

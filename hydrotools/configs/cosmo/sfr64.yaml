@@ -27,9 +27,12 @@ gravity:
     gas: 5.2            # comoving kpc/h
     dark_matter: 5.2
     stars: 5.2
-  solver:
+  solver:                # GADGET-4's run: TypeOfOpeningCriterion 1, ErrTolForceAcc 0.005
     method: treepm
     mesh: 128
+    opening: relative
+    err_tol_force: 0.005
+    theta: 0.7           # the first step's geometric criterion (ErrTolTheta)
 physics:
   cooling: direct
   gas:
