@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from hydrotools.config import build, load_config
 from hydrotools.io import read_snapshot
@@ -155,3 +156,40 @@ def test_individual_steps_take_the_physics_time_step():
 
     advance(p, sim.prm, 0.001, check, physics=sim._timeline_physics())
     assert max(seen) <= 1.0 + 1e-12, max(seen)
+
+
+def test_split_steps_take_the_mesh_force_on_pm_steps_only(monkeypatch):
+    """Comoving TreePM with individual steps: the long range is computed for all particles
+    once per PM step (at least one per ``max_step_log_a`` of the interval, fewer than the
+    system steps once the pancake's centre takes shorter steps: z = 100 -> 2), every particle is synchronised where it is, and after the interval the
+    stored forces and potentials are the totals: a fresh whole-force evaluation at the end
+    state gives the same accelerations (short + long = both: round-off, 1e-10 of the
+    largest) and potential energy."""
+    from hydrotools.sph.gravity import Gravity
+
+    cfg = pancake_config(8, "cosmology.z_end=2.0", "max_step_log_a=0.05", INDIVIDUAL)
+    sim = SPHSimulation(cfg)
+    p, bg, grav = sim.particles, sim.background, sim.gravity
+    assert grav.splits
+    calls = {"long": 0, "short": 0, "unsynchronised": 0}
+    forces = Gravity.forces
+
+    def counted(self, p_, gas=None, others=None, part="both"):
+        calls[part] = calls.get(part, 0) + 1
+        if part == "long":
+            ends = [s.extra["step_start"] + (1 << (40 - s.extra[TIME_BIN])) for s in (p_, sim.dm)]
+            calls["unsynchronised"] += sum(int(np.ptp(e)) for e in ends)
+        return forces(self, p_, gas, others, part)
+
+    monkeypatch.setattr(Gravity, "forces", counted)
+    a0, a1 = p.time, 1.0 / 3.0
+    steps = advance_comoving(p, sim.prm, a1, bg, grav, cfg.max_step_log_a)
+    monkeypatch.undo()
+    assert math.log(a1 / a0) / 0.05 <= calls["long"] < steps, (calls, steps)
+    assert calls["unsynchronised"] == 0
+    acc, W = sim.dm.acc.copy(), grav.potential_energy(p)
+    grav.scale_factor = a1
+    sim.gravity.forces(p)  # the whole force (gas acc gets it added: compare the DM)
+    scale = np.abs(sim.dm.acc).max()
+    np.testing.assert_allclose(acc, sim.dm.acc, rtol=0, atol=1e-10 * scale)
+    assert grav.potential_energy(p) == pytest.approx(W, rel=1e-10)
