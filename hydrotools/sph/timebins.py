@@ -26,7 +26,11 @@ The timeline's per-particle state (bins, step starts) lives in ``Particles.extra
 
 Comoving runs (:func:`advance_comoving`) take the same timeline with ticks even in ln a and
 the kick and drift factors of :class:`~hydrotools.cosmology.background.Background` between
-ticks in place of the tick lengths (Springel 2005, sections 3-4).
+ticks in place of the tick lengths (Springel 2005, sections 3-4), and with TreePM gravity the
+long range split off onto a PM step of its own (GADGET's split time steps: the mesh force of
+everyone at its ends, the tree's short range of the active particles at every system step).
+
+Subgrid physics (:class:`StepPhysics`) acts on each gas particle over each step it closes.
 
 Momentum is no longer conserved to round-off (a pair's forces act over different steps); it
 is with global steps, which stay the default.
