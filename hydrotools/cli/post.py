@@ -69,10 +69,77 @@ FRAME_OPT = click.option(
 )
 
 
+def _remember(key: str) -> Callable[[click.Context, click.Parameter, Any], Any]:
+    def callback(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+        ctx.meta[f"hydrotools.post.{key}"] = value
+        return value
+
+    return callback
+
+
+def _memory_limit(ctx: click.Context, param: click.Parameter, value: str | None) -> Any:
+    from hydrotools.errors import InputError
+    from hydrotools.post.chunked import parse_memory
+
+    try:
+        ctx.meta["hydrotools.post.memory_limit"] = parse_memory(value)
+    except InputError as exc:
+        raise click.BadParameter(str(exc).removeprefix("--memory-limit ")) from None
+    return value
+
+
+SCHEDULER_OPT = click.option(
+    "--scheduler",
+    default="threads",
+    show_default=True,
+    metavar="threads|processes|ADDRESS",
+    expose_value=False,
+    callback=_remember("scheduler"),
+    help="Where the chunks are processed: dask's threaded or multiprocessing scheduler, or "
+    "the address of a dask.distributed scheduler (tcp://HOST:8786; README: on SLURM). "
+    "Workers read the snapshot's files themselves: they must see the same paths.",
+)
+WORKERS_OPT = click.option(
+    "--workers",
+    type=click.IntRange(1),
+    default=1,
+    show_default=True,
+    expose_value=False,
+    callback=_remember("workers"),
+    help="Threads or processes of --scheduler threads|processes (a cluster has its own).",
+)
+MEMORY_OPT = click.option(
+    "--memory-limit",
+    default=None,
+    metavar="SIZE",
+    expose_value=False,
+    callback=_memory_limit,
+    help="Memory the pass may hold, e.g. 2GB or 512MiB: sets the particles per chunk so "
+    "that the chunks in flight and the accumulators (maps, meshes) fit. Default: 2^20 "
+    "particles per chunk.",
+)
+
+
 def SNAP(func: Callable[..., Any]) -> Callable[..., Any]:
-    """The SNAPSHOT argument, --units and --physical/--comoving (held in the click context,
-    not passed to the command: :func:`_open` reads it)."""
-    return SNAP_ARG(UNITS_OPT(FRAME_OPT(func)))
+    """The SNAPSHOT argument, --units, --physical/--comoving and the streaming options
+    --scheduler, --workers, --memory-limit (held in the click context, not passed to the
+    command: :func:`_open` and :func:`_stream` read them)."""
+    return SNAP_ARG(UNITS_OPT(FRAME_OPT(SCHEDULER_OPT(WORKERS_OPT(MEMORY_OPT(func))))))
+
+
+def _stream() -> contextlib.AbstractContextManager[Any]:
+    """The command's :class:`~hydrotools.post.chunked.Stream` (--scheduler, --workers,
+    --memory-limit), its session held open for the command: a scheduler address that does
+    not answer stops the command here, before any work (exit 2, naming --scheduler)."""
+    from hydrotools.post.chunked import Stream, open_stream
+
+    meta = click.get_current_context().meta
+    stream = Stream(
+        scheduler=meta.get("hydrotools.post.scheduler", "threads"),
+        workers=meta.get("hydrotools.post.workers", 1),
+        memory_limit=meta.get("hydrotools.post.memory_limit"),
+    )
+    return open_stream(stream)
 
 
 def _open(snapshot: Path, units_text: str | None) -> Snapshot:
@@ -292,6 +359,21 @@ def _in_halo(snap: Snapshot, ptype: int, ds: Any, sel: dict[str, Any]) -> Any:
     return ds.isel(particle=np.flatnonzero(keep))
 
 
+@contextlib.contextmanager
+def _staging(output: Path) -> Iterator[Path]:
+    """A staging file beside ``output`` for per-particle columns streamed out of a pass
+    (the output is then written from it atomically); removed when the command ends, however
+    it ends."""
+    import os
+
+    output.parent.mkdir(parents=True, exist_ok=True)
+    path = output.with_name(f".{output.name}.streamed-{os.getpid()}.nc")
+    try:
+        yield path
+    finally:
+        path.unlink(missing_ok=True)
+
+
 def _halo_parameters(sel: dict[str, Any] | None) -> dict[str, Any]:
     if sel is None:
         return {}
@@ -479,7 +561,7 @@ def map_cmd(
         gas = _in_halo(snap, ptype, gas, sel)
         map_center = sel["frame_centre"] if map_center is None else map_center
         map_width = 2 * sel["frame_R_200c"] if map_width is None else map_width
-    with _progress(gas.sizes["particle"], "map") as bar:
+    with _stream() as stream, _progress(gas.sizes["particle"], "map") as bar:
         ds = sph_map(
             gas,
             axis="xyz".index(axis),
@@ -489,6 +571,7 @@ def map_cmd(
             fields=tuple(fields),
             slice_at=_length(slice_at, snap, "--slice"),
             progress=bar,
+            stream=stream,
         )
     params = _parameters(
         snapshot,
@@ -588,7 +671,7 @@ def profile_cmd(
         ds_in = _in_halo(snap, ptype, ds_in, sel)
         prof_center = sel["frame_centre"] if prof_center is None else prof_center
         prof_r_max = sel["frame_R_200c"] if prof_r_max is None else prof_r_max
-    with _progress(ds_in.sizes["particle"], "profile") as bar:
+    with _stream() as stream, _progress(ds_in.sizes["particle"], "profile") as bar:
         ds = profile(
             ds_in,
             fields=tuple(fields),
@@ -599,6 +682,7 @@ def profile_cmd(
             cylinder_axis=None if cylinder is None else "xyz".index(cylinder),
             height=_length(height, snap, "--height"),
             progress=bar,
+            stream=stream,
         )
     params = _parameters(
         snapshot,
@@ -682,7 +766,7 @@ def powerspectrum_cmd(
     from hydrotools.errors import InputError
     from hydrotools.io import check_not_input, check_output
     from hydrotools.plotting import plot_post_power
-    from hydrotools.post.power import power_spectrum
+    from hydrotools.post.power import power_of_particles
 
     check_output(output, force)
     if png is not None:
@@ -704,22 +788,22 @@ def powerspectrum_cmd(
     # or the file's unit: cm x to_unit
     h = m.cosmology.get("HubbleParam", m.hubble)
     to_unit = h / (1e3 * KPC) if m.comoving else 1.0 / m.length_unit_cm
-    pos, mass = [], []
-    for t in types:
-        ds_t = snap.particles(t, ["Coordinates", "Masses"], comoving=True)
-        pos.append(ds_t["Coordinates"].values * to_unit)
-        mass.append(ds_t["Masses"].values)
+    parts = [snap.particles(t, ["Coordinates", "Masses"], comoving=True) for t in types]
     box = float(m.box_cm[0] / (m.scale_factor if m.comoving else 1.0) * to_unit)
-    r = power_spectrum(
-        np.concatenate(pos),
-        np.concatenate(mass),
-        box,
-        n_mesh,
-        assignment,
-        interlace=interlace,
-        subtract_shot_noise=not keep_shot_noise,
-        workers=numba.get_num_threads(),
-    )
+    n_all = sum(p.sizes["particle"] for p in parts)
+    with _stream() as stream, _progress(n_all, "mass assignment") as bar:
+        r = power_of_particles(
+            parts,
+            to_unit,
+            box,
+            n_mesh,
+            assignment,
+            interlace,
+            stream=stream,
+            progress=bar,
+            subtract_shot_noise=not keep_shot_noise,
+            workers=numba.get_num_threads(),
+        )
     if m.comoving:
         k_unit, p_unit = "h Mpc^-1", "Mpc^3 h^-3"
     else:
@@ -951,8 +1035,7 @@ def phase_cmd(
     With --halo N --haloes CATALOGUE: that halo's gas only."""
     from hydrotools.io import check_not_input, check_output
     from hydrotools.plotting import plot_post_phase
-    from hydrotools.post.physics import temperature
-    from hydrotools.post.profiles import phase_diagram
+    from hydrotools.post.physics import phase_of_gas
 
     check_output(output, force)
     if png is not None:
@@ -967,11 +1050,16 @@ def phase_cmd(
     model = _cooling_model(snap, uvb, redshift, X)
     # the density axis in the command's frame; the temperatures from the physical density
     comoving = snap.comoving and snap.meta.comoving
-    rho = gas["Density"].data * (snap.meta.scale_factor**3 if comoving else 1.0)
     # two passes over the particles: the extent of (rho, T), then the histogram
-    with _progress(2 * gas.sizes["particle"], "temperatures") as bar:
-        T = temperature(gas, model, progress=bar)
-        ds = phase_diagram(rho, T, gas["Masses"].data, bins=bins)
+    with _stream() as stream, _progress(2 * gas.sizes["particle"], "temperatures") as bar:
+        ds = phase_of_gas(
+            gas,
+            model,
+            bins=bins,
+            rho_scale=snap.meta.scale_factor**3 if comoving else 1.0,
+            progress=bar,
+            stream=stream,
+        )
     if comoving:
         ds["log_rho"].attrs.update(long_name="log10 comoving density", a_scale_exponent=-3.0)
     ds.attrs.update(
@@ -1031,7 +1119,6 @@ def cooling_cmd(
     the UV background), set as for `post sfr`; the redshift is the snapshot's unless --redshift
     or --set gas.redshift=Z says otherwise.
     """
-    import numpy as np
 
     from hydrotools.config import describe
     from hydrotools.cooling.config import CoolingConfig
@@ -1042,7 +1129,8 @@ def cooling_cmd(
         check_output,
         open_dataset,
     )
-    from hydrotools.post.physics import cooling_per_particle
+    from hydrotools.post.chunked import ParticleSink
+    from hydrotools.post.physics import cooling_per_particle, median_of
 
     check_output(output, force)
     if into_copy is not None:
@@ -1059,26 +1147,33 @@ def cooling_cmd(
             model, str(table_path), ("--hydrogen-fraction", "--uvb"), "the command has"
         )
     gas = _physical_gas(snap, ["ParticleIDs", "Density", "InternalEnergy", "Masses"])
-    with _progress(gas.sizes["particle"], "cooling") as bar:
-        ds = cooling_per_particle(gas, model, table, progress=bar)
-    ds.attrs["units_frame"] = "physical"
-    figures = {
-        "particles": int(ds.sizes["particle"]),
-        "redshift": model.redshift,
-        "T_median_K": float(np.median(ds["T"].values)),
-        "cooling_time_min_s": float(ds["cooling_time"].min()),
-        "cooling_time_median_s": float(ds["cooling_time"].median()),
-        "net_cooling_luminosity_erg_s": ds.attrs["net_cooling_luminosity_erg_s"],
-    }
-    params = {
-        **_parameters(snapshot, table=None if table_path is None else str(table_path)),
-        "gas": describe(cfg)["gas"],
-        "rate_table_step_dex": cfg.rate_table_step_dex,
-    }
-    _write(ds, output, snap, params, force)
-    if into_copy is not None:
-        add_to_copy(snap, ds, into_copy, force)
-        click.echo(f"wrote {into_copy}", err=as_json)
+    n = gas.sizes["particle"]
+    with (
+        _stream() as stream,
+        _staging(output) as staged,
+        _progress(n, "cooling") as bar,
+    ):
+        sink = ParticleSink(staged, n)
+        ds = cooling_per_particle(gas, model, table, progress=bar, stream=stream, sink=sink)
+        ds.attrs["units_frame"] = "physical"
+        figures = {
+            "particles": int(ds.sizes["particle"]),
+            "redshift": model.redshift,
+            "T_median_K": median_of(ds, "T"),
+            "cooling_time_min_s": float(ds["cooling_time"].min()),
+            "cooling_time_median_s": median_of(ds, "cooling_time"),
+            "net_cooling_luminosity_erg_s": ds.attrs["net_cooling_luminosity_erg_s"],
+        }
+        params = {
+            **_parameters(snapshot, table=None if table_path is None else str(table_path)),
+            "gas": describe(cfg)["gas"],
+            "rate_table_step_dex": cfg.rate_table_step_dex,
+        }
+        _write(ds, output, snap, params, force)
+        if into_copy is not None:
+            add_to_copy(snap, ds.load(), into_copy, force)
+            click.echo(f"wrote {into_copy}", err=as_json)
+        ds.close()
     if as_json:
         click.echo(json.dumps(figures, indent=2))
     else:
@@ -1195,12 +1290,12 @@ def sfr_cmd(
     --redshift or --set gas.redshift=Z says otherwise. A snapshot's own StarFormationRate is
     carried along and compared.
     """
-    import numpy as np
 
     from hydrotools.config import describe
     from hydrotools.constants import M_PROTON
     from hydrotools.io import add_to_copy, check_not_input, check_output
-    from hydrotools.post.physics import sfr_per_particle
+    from hydrotools.post.chunked import ParticleSink
+    from hydrotools.post.physics import sfr_per_particle, sfr_ratio_percentiles
     from hydrotools.sfr.config import SFRConfig
 
     check_output(output, force)
@@ -1224,38 +1319,40 @@ def sfr_cmd(
         names.append("StarFormationRate")
     gas = _physical_gas(snap, names)
     min_density = _overdensity_threshold(snap) if snapshot_parameters else 0.0
-    with _progress(gas.sizes["particle"], "sfr") as bar:
-        ds = sfr_per_particle(gas, model, progress=bar, min_density=min_density)
-    ds.attrs["units_frame"] = "physical"
-    figures = {
-        "particles": int(ds.sizes["particle"]),
-        "star_forming": int(np.sum(ds["sfr"].values > 0)),
-        "total_sfr_Msun_yr": ds.attrs["total_sfr"],
-        "n_H_threshold_cm3": model.nH_th,
-        "n_H_overdensity_threshold_cm3": cfg.gas.hydrogen_fraction * min_density / M_PROTON,
-        "snapshot_parameters_differing": differing,
-    }
-    if "sfr_snapshot" in ds:
-        ours, theirs = ds["sfr"].values, ds["sfr_snapshot"].values
-        both = (ours > 0) & (theirs > 0)
-        ratio = ours[both] / theirs[both] - 1
-        figures |= {
-            "total_sfr_snapshot_Msun_yr": ds.attrs["total_sfr_snapshot"],
-            "total_relative_difference": ds.attrs["total_sfr"] / ds.attrs["total_sfr_snapshot"] - 1
-            if ds.attrs["total_sfr_snapshot"] > 0
-            else None,
-            "per_particle_relative_difference_percentiles": {
-                str(q): float(np.percentile(ratio, q)) for q in (0, 5, 50, 95, 100)
-            }
-            if ratio.size
-            else {},
-            "star_forming_only_here": int(np.sum((ours > 0) & (theirs == 0))),
-            "star_forming_only_in_snapshot": int(np.sum((ours == 0) & (theirs > 0))),
+    n = gas.sizes["particle"]
+    with _stream() as stream, _staging(output) as staged, _progress(n, "sfr") as bar:
+        sink = ParticleSink(staged, n)
+        ds = sfr_per_particle(
+            gas, model, progress=bar, min_density=min_density, stream=stream, sink=sink
+        )
+        ds.attrs["units_frame"] = "physical"
+        figures = {
+            "particles": int(ds.sizes["particle"]),
+            "star_forming": ds.attrs["star_forming"],
+            "total_sfr_Msun_yr": ds.attrs["total_sfr"],
+            "n_H_threshold_cm3": model.nH_th,
+            "n_H_overdensity_threshold_cm3": cfg.gas.hydrogen_fraction * min_density / M_PROTON,
+            "snapshot_parameters_differing": differing,
         }
-    _write(ds, output, snap, {"snapshot": str(snapshot), **describe(cfg)}, force)
-    if into_copy is not None:
-        add_to_copy(snap, ds.drop_vars("sfr_snapshot", errors="ignore"), into_copy, force)
-        click.echo(f"wrote {into_copy}", err=as_json)
+        if "sfr_snapshot" in ds:
+            total = ds.attrs["total_sfr_snapshot"]
+            figures |= {
+                "total_sfr_snapshot_Msun_yr": total,
+                "total_relative_difference": ds.attrs["total_sfr"] / total - 1
+                if total > 0
+                else None,
+                "per_particle_relative_difference_percentiles": sfr_ratio_percentiles(
+                    ds, [0, 5, 50, 95, 100]
+                ),
+                "star_forming_only_here": ds.attrs["star_forming_only_here"],
+                "star_forming_only_in_snapshot": ds.attrs["star_forming_only_in_snapshot"],
+            }
+        _write(ds, output, snap, {"snapshot": str(snapshot), **describe(cfg)}, force)
+        if into_copy is not None:
+            copy = ds.drop_vars("sfr_snapshot", errors="ignore").load()
+            add_to_copy(snap, copy, into_copy, force)
+            click.echo(f"wrote {into_copy}", err=as_json)
+        ds.close()
     if as_json:
         click.echo(json.dumps(figures, indent=2))
     else:

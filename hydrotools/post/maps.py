@@ -11,21 +11,23 @@
 * A particle whose support covers no pixel centre (H_b below the pixel size) puts its whole
   column into the pixel that holds it, so a projection conserves mass at any resolution.
 
-Everything here streams over particle chunks: the maps and histograms are accumulated chunk
-by chunk, so snapshots larger than memory are processed piece by piece.
+Everything here streams over particle chunks (:func:`hydrotools.post.chunked.run`): each
+chunk's pixel sums are a partial map, the partial maps are added, so snapshots larger than
+memory are processed piece by piece on any dask scheduler.
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from typing import Any
 
 import numba
 import numpy as np
 import xarray as xr
 
 from hydrotools.errors import InputError
-from hydrotools.post.chunked import BadValues, chunks, require, time_attrs
+from hydrotools.post.chunked import Bad, BadValues, Stream, require, run, time_attrs
 from hydrotools.sph.kernels import KERNELS, evaluate, kernel_values
 
 _JIT = {"cache": True, "nogil": True}
@@ -190,8 +192,9 @@ def sph_map(
     npix: int = 256,
     fields: tuple[str, ...] = (),
     slice_at: float | None = None,
-    chunk_size: int = 1 << 20,
+    chunk_size: int | None = None,
     progress: Callable[[int], None] | None = None,
+    stream: Stream | None = None,
 ) -> xr.Dataset:
     """Projection (or slice) of gas particles onto an ``npix`` x ``npix`` grid.
 
@@ -213,10 +216,12 @@ def sph_map(
     slice_at : float, optional
         A slice through ``center`` on the plane at this coordinate along ``axis`` [cm]
         instead of a projection through the whole box.
-    chunk_size : int
-        Particles loaded at a time.
+    chunk_size : int, optional
+        Particles per chunk (default: the stream's, :meth:`Stream.chunk`).
     progress : callable, optional
-        Called with the number of particles done after each chunk.
+        Called with the number of particles done as chunks complete.
+    stream : Stream, optional
+        Scheduler, workers and memory limit of the pass (default: one thread).
 
     Returns
     -------
@@ -249,49 +254,38 @@ def sph_map(
             f"{gas.attrs.get('source', 'snapshot')}: the code used the {kernel} kernel; "
             f"maps know {', '.join(KERNELS)}"
         )
-    table = projected_kernel_table(kernel)
-    maps = np.zeros((len(fields) + 1, npix, npix))
-    done = 0
-    check = BadValues(gas, list(dict.fromkeys(need)))
-    for part in chunks(gas, list(dict.fromkeys(need)), chunk_size):
-        if not check(part):
-            continue
-        x = part["Coordinates"]
-        m = part["Masses"]
-        vals = np.stack([part[f] for f in fields], 1) if fields else np.zeros((len(m), 0))
-        u, v, w = x[:, au], x[:, av], x[:, axis]
-        if whole:  # wrap into the map's periodic frame
-            u = u0 + (u - u0) % box[au]
-            v = v0 + (v - v0) % box[av]
-        elif periodic:  # the image nearest the map centre (a map across the box edge)
-            u = center[au] + (u - center[au] + box[au] / 2) % box[au] - box[au] / 2
-            v = center[av] + (v - center[av] + box[av] / 2) % box[av] - box[av] / 2
-        if periodic and slice_at is not None:  # nearest image across the slice plane
-            w = slice_at + (w - slice_at + box[axis] / 2) % box[axis] - box[axis] / 2
-        deposit(
-            np.ascontiguousarray(u),
-            np.ascontiguousarray(v),
-            np.ascontiguousarray(w),
-            part["SmoothingLength"],
-            m,
-            np.ascontiguousarray(vals),
-            u0,
-            v0,
-            pix,
-            npix,
-            npix,
-            period_u,
-            period_v,
-            np.nan if slice_at is None else float(slice_at),
-            table,
-            KERNELS[kernel],
-            numba.get_num_threads(),
-            maps,
-        )
-        done += len(m)
-        if progress is not None:
-            progress(done)
-    check.refuse("a map")
+    projected_kernel_table(kernel)  # tabulated here once (cached; each worker its own)
+    names = list(dict.fromkeys(need))
+    geometry = {
+        "axes": (au, av, axis),
+        "center": center,
+        "box": box,
+        "whole": whole,
+        "periodic": periodic,
+        "origin": (u0, v0),
+        "pix": pix,
+        "npix": npix,
+        "periods": (period_u, period_v),
+        "slice_at": slice_at,
+        "kernel": kernel,
+        "fields": tuple(fields),
+        "names": names,
+    }
+    stream = stream or Stream()
+    maps_bytes = (len(fields) + 1) * npix * npix * 8
+    chunk = (
+        stream.chunk(8 * (7 + len(fields)), maps_bytes, "a map")
+        if chunk_size is None
+        else chunk_size
+    )
+    result = run(
+        gas, names, functools.partial(_map_chunk, geometry), stream, chunk, progress=progress
+    )
+    result = result or {}
+    BadValues(gas).refuse(result.get("bad"), "a map")
+    maps = result.get("maps")
+    if maps is None:
+        maps = np.zeros((len(fields) + 1, npix, npix))
     names = "xyz"
     coords = {
         "x": (
@@ -349,6 +343,53 @@ def sph_map(
     if "smoothing_length" in gas.attrs:
         ds.attrs["smoothing_length"] = gas.attrs["smoothing_length"]
     return ds
+
+
+def _map_chunk(g: dict[str, Any], part: dict[str, np.ndarray], offset: int) -> dict[str, Any]:
+    """One chunk's pixel sums (``maps``, shape (K + 1, npix, npix)) and its :class:`Bad`
+    values (a chunk with any deposits nothing): :func:`sph_map`'s per-chunk work."""
+    bad = Bad.of(part, g["names"], offset)
+    if bad:
+        return {"bad": bad}
+    au, av, axis = g["axes"]
+    box, center, fields = g["box"], g["center"], g["fields"]
+    u0, v0 = g["origin"]
+    slice_at = g["slice_at"]
+    x = part["Coordinates"]
+    m = part["Masses"]
+    vals = np.stack([part[f] for f in fields], 1) if fields else np.zeros((len(m), 0))
+    u, v, w = x[:, au], x[:, av], x[:, axis]
+    if g["whole"]:  # wrap into the map's periodic frame
+        u = u0 + (u - u0) % box[au]
+        v = v0 + (v - v0) % box[av]
+    elif g["periodic"]:  # the image nearest the map centre (a map across the box edge)
+        u = center[au] + (u - center[au] + box[au] / 2) % box[au] - box[au] / 2
+        v = center[av] + (v - center[av] + box[av] / 2) % box[av] - box[av] / 2
+    if g["periodic"] and slice_at is not None:  # nearest image across the slice plane
+        w = slice_at + (w - slice_at + box[axis] / 2) % box[axis] - box[axis] / 2
+    npix = g["npix"]
+    maps = np.zeros((len(fields) + 1, npix, npix))
+    deposit(
+        np.ascontiguousarray(u),
+        np.ascontiguousarray(v),
+        np.ascontiguousarray(w),
+        np.ascontiguousarray(part["SmoothingLength"]),
+        np.ascontiguousarray(m),
+        np.ascontiguousarray(vals),
+        u0,
+        v0,
+        g["pix"],
+        npix,
+        npix,
+        g["periods"][0],
+        g["periods"][1],
+        np.nan if slice_at is None else float(slice_at),
+        projected_kernel_table(g["kernel"]),
+        KERNELS[g["kernel"]],
+        numba.get_num_threads(),
+        maps,
+    )
+    return {"maps": maps}
 
 
 #: Neighbours whose distance sets a generated smoothing length (yt's and swiftsimio's

@@ -30,11 +30,17 @@ comoving Mpc/h for cosmological snapshots.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 import scipy.fft
+import xarray as xr
 
 from hydrotools.errors import InputError
 from hydrotools.gravity.pm import ORDERS, assign
+from hydrotools.post.chunked import Stream, add, require, run
 
 #: image terms per axis and side in the shot-noise sums (sinc^4 falls as m^-4: the sum left
 #: out beyond 16 is below 1e-5 of the total)
@@ -55,12 +61,51 @@ def _window_sums(k: np.ndarray, cell: float, order: int) -> tuple[np.ndarray, ..
     return np.sinc(x) ** (2 * order), w.sum(axis=1), (w * sign).sum(axis=1)
 
 
-def _mesh_transform(
-    pos: np.ndarray, mass: np.ndarray, box: float, n: int, order: int, workers: int
-) -> np.ndarray:
-    rho = assign(np.mod(pos, box), mass, n, box, order)
+def _mesh_transform(rho: np.ndarray, box: float, n: int, workers: int) -> np.ndarray:
     delta = rho / rho.mean() - 1.0
     return scipy.fft.rfftn(delta, workers=workers) * (box / n) ** 3
+
+
+def mesh_partial(
+    pos: np.ndarray, mass: np.ndarray, box: float, n: int, assignment: str, interlace: bool
+) -> dict[str, np.ndarray | float]:
+    """One chunk's share of :func:`power_spectrum`: its mass on the mesh (and on the mesh
+    shifted by half a cell, interlaced), and its sums of m and m^2. Assignment is linear in
+    the particles, so the shares of the chunks add up to the whole set's meshes.
+
+    Parameters
+    ----------
+    pos : ndarray, shape (N, 3)
+        Positions [length], wrapped into ``[0, box)`` here.
+    mass : ndarray, shape (N,)
+    box : float
+    n : int
+    assignment : {"cic", "tsc"}
+    interlace : bool
+
+    Returns
+    -------
+    dict
+        ``rho``, shape (1 or 2, n, n, n) [mass / length^3]; ``mass``, ``mass2`` (floats).
+    """
+    pos = np.ascontiguousarray(pos, dtype=np.float64)
+    mass = np.ascontiguousarray(mass, dtype=np.float64)
+    order = ORDERS[assignment]
+    rho = np.empty((2 if interlace else 1, n, n, n))
+    rho[0] = assign(np.mod(pos, box), mass, n, box, order)
+    if interlace:
+        rho[1] = assign(np.mod(pos + 0.5 * box / n, box), mass, n, box, order)
+    return {"rho": rho, "mass": float(np.sum(mass)), "mass2": float(np.sum(mass**2))}
+
+
+def check_particles(pos: np.ndarray, mass: np.ndarray) -> None:
+    """InputError unless positions are (N, 3) and finite and masses (N,) and > 0."""
+    if pos.ndim != 2 or pos.shape[1] != 3 or mass.shape != (pos.shape[0],):
+        raise InputError(
+            f"power spectrum: pos must be (N, 3) and mass (N,), got {pos.shape}, {mass.shape}"
+        )
+    if not np.all(np.isfinite(pos)) or not np.all(mass > 0):
+        raise InputError("power spectrum: needs particles with finite positions, masses > 0")
 
 
 def power_spectrum(
@@ -114,25 +159,54 @@ def power_spectrum(
     """
     pos = np.ascontiguousarray(pos, dtype=np.float64)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
-    if pos.ndim != 2 or pos.shape[1] != 3 or mass.shape != (pos.shape[0],):
-        raise InputError(
-            f"power spectrum: pos must be (N, 3) and mass (N,), got {pos.shape}, {mass.shape}"
-        )
+    check_particles(pos, mass)
+    check_settings(box, n_mesh, assignment)
+    if pos.shape[0] == 0:
+        raise InputError("power spectrum: needs particles with finite positions, masses > 0")
+    return power_from_mesh(
+        mesh_partial(pos, mass, box, int(n_mesh), assignment, interlace),
+        box,
+        assignment,
+        deconvolve=deconvolve,
+        subtract_shot_noise=subtract_shot_noise,
+        dk=dk,
+        k_max=k_max,
+        workers=workers,
+    )
+
+
+def check_settings(box: float, n_mesh: int, assignment: str) -> None:
+    """InputError for an unknown assignment, a box not finite and > 0, a mesh below 8."""
     if assignment not in ORDERS:
         raise InputError(f"power spectrum: assignment must be one of {sorted(ORDERS)}")
     if not (np.isfinite(box) and box > 0):
         raise InputError(f"power spectrum: box must be finite and > 0, got {box!r}")
     if int(n_mesh) < 8:
         raise InputError(f"power spectrum: the mesh needs >= 8 nodes per side, got {n_mesh}")
-    if pos.shape[0] == 0 or not np.all(np.isfinite(pos)) or not np.all(mass > 0):
-        raise InputError("power spectrum: needs particles with finite positions, masses > 0")
-    n, order = int(n_mesh), ORDERS[assignment]
+
+
+def power_from_mesh(
+    mesh: dict[str, np.ndarray | float],
+    box: float,
+    assignment: str,
+    *,
+    deconvolve: bool = True,
+    subtract_shot_noise: bool = True,
+    dk: float | None = None,
+    k_max: float | None = None,
+    workers: int = 1,
+) -> dict[str, np.ndarray | float]:
+    """:func:`power_spectrum` of the meshes of :func:`mesh_partial` (added over chunks):
+    the same arguments and result; interlaced when ``mesh["rho"]`` holds two meshes."""
+    rho = mesh["rho"]
+    interlace = rho.shape[0] == 2
+    n, order = rho.shape[1], ORDERS[assignment]
     cell = box / n
     volume = box**3
-    delta_k = _mesh_transform(pos, mass, box, n, order, workers)
+    delta_k = _mesh_transform(rho[0], box, n, workers)
     kx, kz = _axis_k(n, box, half=False), _axis_k(n, box, half=True)
     if interlace:
-        shifted = _mesh_transform(pos + 0.5 * cell, mass, box, n, order, workers)
+        shifted = _mesh_transform(rho[1], box, n, workers)
         phase = np.exp(0.5j * cell * kx)
         phase_z = np.exp(0.5j * cell * kz)
         shifted *= phase[:, None, None] * phase[None, :, None] * phase_z[None, None, :]
@@ -144,7 +218,7 @@ def power_spectrum(
     if interlace:
         images = 0.5 * (images + ax[:, None, None] * ax[None, :, None] * az[None, None, :])
     w2 = w2x[:, None, None] * w2x[None, :, None] * w2z[None, None, :]
-    poisson = volume * float(np.sum(mass**2)) / float(np.sum(mass)) ** 2
+    poisson = volume * float(mesh["mass2"]) / float(mesh["mass"]) ** 2
     if deconvolve:
         p3 /= w2
         shot3 = poisson * images / w2
@@ -191,3 +265,82 @@ def power_spectrum(
         "k_nyquist": k_ny,
         "shot_noise_poisson": poisson,
     }
+
+
+def _power_chunk(ctx: dict[str, Any], part: dict[str, np.ndarray], offset: int) -> dict:
+    """One chunk's :func:`mesh_partial`, positions converted by ``ctx["to_unit"]``."""
+    pos = np.asarray(part["Coordinates"], dtype=np.float64) * ctx["to_unit"]
+    mass = np.asarray(part["Masses"], dtype=np.float64)
+    check_particles(pos, mass)
+    return mesh_partial(pos, mass, ctx["box"], ctx["n"], ctx["assignment"], ctx["interlace"])
+
+
+def power_of_particles(
+    particles: list[xr.Dataset],
+    to_unit: float,
+    box: float,
+    n_mesh: int,
+    assignment: str = "cic",
+    interlace: bool = False,
+    *,
+    stream: Stream | None = None,
+    chunk_size: int | None = None,
+    progress: Callable[[int], None] | None = None,
+    **options: Any,
+) -> dict[str, np.ndarray | float]:
+    """:func:`power_spectrum` of snapshot particles, streamed: each chunk's mass is
+    assigned to the mesh by its task (:func:`mesh_partial`), the meshes are added, and the
+    FFT and bins run once here.
+
+    Parameters
+    ----------
+    particles : list of xarray.Dataset
+        One per particle type, with Coordinates [cm] and Masses.
+    to_unit : float
+        Length unit of ``box`` and of the result per cm of the Coordinates.
+    box, n_mesh, assignment, interlace
+        As :func:`power_spectrum`; ``options`` too (deconvolve, subtract_shot_noise, dk,
+        k_max, workers).
+    stream : Stream, optional
+    chunk_size : int, optional
+    progress : callable, optional
+        Particles done, over all the types.
+
+    Returns
+    -------
+    dict
+        :func:`power_spectrum`'s.
+    """
+    check_settings(box, n_mesh, assignment)
+    stream = stream or Stream()
+    n = int(n_mesh)
+    fixed = (2 if interlace else 1) * 2 * n**3 * 8  # the mesh and assign's own
+    chunk = chunk_size or stream.chunk(8 * 8, fixed, f"a P(k) on a {n}^3 mesh")
+    total_n = sum(ds.sizes["particle"] for ds in particles)
+    per_task = max(1, -(-total_n // (chunk * 2 * stream.workers)))  # a few meshes per worker
+    ctx = {"to_unit": to_unit, "box": box, "n": n, "assignment": assignment}
+    ctx["interlace"] = bool(interlace)
+    mesh, before = None, 0
+    with stream.session() as runner:
+        for ds in particles:
+            require(ds, ["Coordinates", "Masses"], "a power spectrum")
+
+            def done(k: int, before: int = before) -> None:
+                if progress is not None:
+                    progress(before + k)
+
+            part = run(
+                ds,
+                ["Coordinates", "Masses"],
+                functools.partial(_power_chunk, ctx),
+                runner,
+                chunk,
+                per_task=per_task,
+                batch=runner.workers,
+                progress=done,
+            )
+            mesh = add(mesh, part)
+            before += ds.sizes["particle"]
+    if mesh is None:
+        raise InputError("power spectrum: needs particles with finite positions, masses > 0")
+    return power_from_mesh(mesh, box, assignment, **options)

@@ -280,6 +280,7 @@ def test_post_cooling_and_post_sfr_are_configured_alike():
 
     common = {"--config", "--set", "--uvb", "--redshift", "--hydrogen-fraction", "--output"}
     common |= {"--force", "--json", "--into-copy", "--units", "snapshot", "--threads", "--physical"}
+    common |= {"--scheduler", "--workers", "--memory-limit"}
     assert opts(cooling_cmd) - {"--table", "--self-shielding"} == common
     assert opts(sfr_cmd) - {"--snapshot-parameters"} == common
 

@@ -110,7 +110,8 @@ def test_each_block_is_read_and_solved_once(gadget4_path):
     done = []
     whole = cooling_per_particle(gas, model)
     parts = cooling_per_particle(gas, model, chunk_size=97, progress=done.append)
-    assert done[-1] == 1262 and len(done) == 14  # 13 blocks of 97 and one of 1
+    # 13 chunks of 97 and one of 1, in batches of two tasks (one worker)
+    assert done[-1] == 1262 and len(done) == 7
     for name in whole.data_vars:
         np.testing.assert_array_equal(parts[name].values, whole[name].values, err_msg=name)
     # the luminosity is summed per block, then over the blocks: round-off apart
@@ -123,26 +124,18 @@ def test_each_block_is_read_and_solved_once(gadget4_path):
         np.testing.assert_array_equal(b[name].values, a[name].values, err_msg=name)
 
 
-def test_temperatures_stay_lazy_and_stream_into_the_phase_diagram(gadget4_path):
-    from hydrotools.post.physics import temperature
+def test_the_streamed_phase_diagram_is_the_whole_one(gadget4_path):
+    from hydrotools.post.physics import phase_of_gas
     from hydrotools.post.profiles import phase_diagram
 
     gas = open_snapshot(gadget4_path).particles(0, chunk_size=300)
     model = CoolingModel(0.76, uvb_from_name("treecool"), 0.0)
     done = []
-    T = temperature(gas, model, chunk_size=97, progress=done.append)
-    assert done == []  # nothing solved yet
-    streamed = phase_diagram(gas["Density"].data, T, gas["Masses"].data, bins=20)
+    streamed = phase_of_gas(gas, model, bins=20, chunk_size=97, progress=done.append)
     assert done[-1] == 2 * 1262  # the extent, then the histogram
     T_all = cooling_per_particle(gas, model)["T"].values
-    np.testing.assert_array_equal(T.compute(), T_all)
     whole = phase_diagram(gas["Density"].values, T_all, gas["Masses"].values, bins=20)
-    # the same bins for every particle: particle counts per bin agree exactly, the bin
-    # masses (summed per block, then over the blocks) to round-off
-    ones = np.ones(1262)
-    counts = phase_diagram(gas["Density"].data, T, ones, bins=20)["mass"].values
-    np.testing.assert_array_equal(
-        counts, phase_diagram(gas["Density"].values, T_all, ones, bins=20)["mass"].values
-    )
+    # the same bins for every particle: the bin masses (summed per chunk, then over the
+    # chunks) agree to round-off, the bin centres exactly
     np.testing.assert_allclose(streamed["mass"].values, whole["mass"].values, rtol=1e-13)
     np.testing.assert_array_equal(streamed["log_T"].values, whole["log_T"].values)
