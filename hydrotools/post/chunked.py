@@ -184,12 +184,20 @@ class Stream:
     def distributed(self) -> bool:
         return self.scheduler not in LOCAL_SCHEDULERS
 
-    def chunk(self, bytes_per_particle: float, fixed: int = 0, what: str = "this pass") -> int:
+    def chunk(
+        self,
+        bytes_per_particle: float,
+        fixed: int = 0,
+        what: str = "this pass",
+        copies: int | None = None,
+    ) -> int:
         """Particles per chunk for a pass reading ``bytes_per_particle`` per particle and
         holding ``fixed`` bytes of accumulators per task in flight (a map, a mesh).
 
-        With a memory limit: (limit - (workers + 2) x fixed) / (workers x
-        :data:`WORKING_SET` x bytes_per_particle), at most :data:`DEFAULT_CHUNK` x 4.
+        With a memory limit: (limit - copies x fixed) / (workers x :data:`WORKING_SET` x
+        bytes_per_particle), at most :data:`DEFAULT_CHUNK` x 4; ``copies`` of the
+        accumulator are held at once (default workers + 2: one per task, the sum here and
+        the result coming in).
 
         Raises
         ------
@@ -201,12 +209,11 @@ class Stream:
             return int(self.chunk_size)
         if self.memory_limit is None:
             return DEFAULT_CHUNK
-        room = self.memory_limit - (self.workers + 2) * fixed
+        copies = self.workers + 2 if copies is None else int(copies)
+        room = self.memory_limit - copies * fixed
         n = int(room / (self.workers * WORKING_SET * max(bytes_per_particle, 1.0)))
         if n < MIN_CHUNK:
-            need = (self.workers + 2) * fixed + self.workers * WORKING_SET * (
-                bytes_per_particle * MIN_CHUNK
-            )
+            need = copies * fixed + self.workers * WORKING_SET * (bytes_per_particle * MIN_CHUNK)
             raise InputError(
                 f"--memory-limit {self.memory_limit} bytes is too small for {what}: its "
                 f"accumulators and chunks of {MIN_CHUNK} particles on {self.workers} "

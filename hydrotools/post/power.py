@@ -314,8 +314,11 @@ def power_of_particles(
     check_settings(box, n_mesh, assignment)
     stream = stream or Stream()
     n = int(n_mesh)
-    fixed = (2 if interlace else 1) * 2 * n**3 * 8  # the mesh and assign's own
-    chunk = chunk_size or stream.chunk(8 * 8, fixed, f"a P(k) on a {n}^3 mesh")
+    fixed = (2 if interlace else 1) * n**3 * 8  # the meshes of one partial result
+    # held at once: per worker its task's sum and a chunk's share; here the sum and one
+    # result coming in
+    copies = 2 * stream.workers + 2
+    chunk = chunk_size or stream.chunk(8 * 8, fixed, f"a P(k) on a {n}^3 mesh", copies)
     total_n = sum(ds.sizes["particle"] for ds in particles)
     per_task = max(1, -(-total_n // (chunk * 2 * stream.workers)))  # a few meshes per worker
     ctx = {"to_unit": to_unit, "box": box, "n": n, "assignment": assignment}
