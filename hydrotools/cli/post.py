@@ -1419,7 +1419,8 @@ def fof_cmd(snapshot, units_text, b, min_members, catalogue, output, force, as_j
         ds = read_gadget4_catalogue(catalogue, snap)
         params = _parameters(snapshot, catalogue=str(catalogue))
     else:
-        ds = find_haloes(snap, b=b, min_members=min_members, progress=say)
+        with _stream() as stream:
+            ds = find_haloes(snap, b=b, min_members=min_members, progress=say, stream=stream)
         params = _parameters(snapshot, b=b, min_members=min_members)
     write_dataset(ds, output, parameters=params, command=command_line(), force=force)
     n = int(ds.sizes["halo"])

@@ -382,6 +382,25 @@ def friends_of_friends(
     """
     pos = np.asarray(pos, dtype=np.float64)
     n = pos.shape[0]
+    if n == 0:
+        return np.empty(0, dtype=np.int64)
+    root = link_roots(pos, box, linking, periodic)
+    return number_groups(root, np.arange(n) if ids is None else np.asarray(ids), min_members)
+
+
+def link_roots(
+    pos: np.ndarray, box: np.ndarray, linking: float, periodic: bool = True
+) -> np.ndarray:
+    """The friends-of-friends partition of ``pos`` (:func:`friends_of_friends`'s
+    arguments) as each particle's root: the index of one member of its group, the same for
+    all its members.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+    """
+    pos = np.asarray(pos, dtype=np.float64)
+    n = pos.shape[0]
     box = np.asarray(box, dtype=np.float64).reshape(3)
     if n == 0:
         return np.empty(0, dtype=np.int64)
@@ -403,7 +422,7 @@ def friends_of_friends(
     root_sorted = _link(xs, box, nc, keys, start, linking * linking, periodic)
     root = np.empty(n, dtype=np.int64)
     root[order] = order[root_sorted]  # roots as original indices
-    return number_groups(root, np.arange(n) if ids is None else np.asarray(ids), min_members)
+    return root
 
 
 def number_groups(root: np.ndarray, ids: np.ndarray, min_members: int) -> np.ndarray:

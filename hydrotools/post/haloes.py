@@ -162,6 +162,8 @@ def find_haloes(
     b: float = 0.2,
     min_members: int = 32,
     progress: Callable[[str], None] | None = None,
+    stream: Any = None,
+    slabs: int = 8,
 ) -> xr.Dataset:
     """Friends-of-friends haloes of a cosmological snapshot, with their properties.
 
@@ -172,6 +174,10 @@ def find_haloes(
     densest, most bound region, as GADGET-4's GroupPos (its most bound particle) does, and
     does not wander with the noisy density estimates of a ~32-particle group. M_Delta /
     R_Delta come from every particle within the sphere, members or not.
+
+    With a ``stream`` (:class:`~hydrotools.post.chunked.Stream`), the DM is linked from the
+    files slab by slab (``slabs`` along x; :mod:`hydrotools.post.fof_stream`), giving the
+    groups of the whole set; the properties are computed in memory either way.
 
     Returns
     -------
@@ -191,7 +197,25 @@ def find_haloes(
     n_dm = len(dm["mass"])
     ll = fof.linking_length(box, n_dm, b)
     say(f"linking {n_dm} DM particles, l = {ll:.5g} kpc/h comoving (b = {b:g})")
-    labels = {1: fof.friends_of_friends(dm["pos"], box, ll, dm["ids"], min_members)}
+    if stream is None:
+        labels = {1: fof.friends_of_friends(dm["pos"], box, ll, dm["ids"], min_members)}
+    else:  # linked slab by slab from the files (the same groups: fof_stream)
+        from hydrotools.post.fof_stream import streamed_friends_of_friends
+
+        positions = snap.particles(1, ["Coordinates"], comoving=False)
+        labels = {
+            1: streamed_friends_of_friends(
+                positions,
+                h / (a * KPC),
+                box,
+                ll,
+                dm["ids"],
+                min_members,
+                slabs=slabs,
+                stream=stream,
+                progress=say,
+            )
+        }
     for t in types:
         if t != 1:
             labels[t] = fof.attach(parts[t]["pos"], dm["pos"], labels[1], box, ll)

@@ -84,7 +84,7 @@ def test_streamed_power_spectrum_is_the_in_memory_one(cosmo_path):
     box = float(snap.meta.box_cm[0])
     ref = power_spectrum(ds["Coordinates"].values, ds["Masses"].values, box, 16, "tsc", True)
     got = power_of_particles(
-        [ds], 1.0, box, 16, "tsc", True, stream=Stream("threads", 2, chunk_size=3001)
+        [ds], 1.0, box, 16, "tsc", True, stream=Stream("threads", 2, chunk_size=8192)
     )
     for key in ("power", "power_raw", "shot_noise", "k"):
         np.testing.assert_allclose(got[key], ref[key], rtol=1e-10, err_msg=key)
@@ -154,3 +154,29 @@ def test_bad_streaming_options_exit_2_naming_them(split_box, tmp_path, monkeypat
     r = cli("post", "map", split_box, "--scheduler", "thread", "-o", out)
     assert r.exit_code == 2 and "--scheduler 'thread'" in r.output, r.output
     assert not out.exists() and not list(tmp_path.glob(".*"))
+
+
+def test_fof_across_files_and_chunks_gives_the_groups_of_the_whole_set(cosmo_path, tmp_path):
+    """The DM of the z = 1 GADGET-4 box (32^3) as 3 files, linked in 4 slabs from chunks of
+    8192 particles (straddling the files), against the in-memory FoF of the same positions:
+    the same group number for every particle (groups of >= 2 and of >= 32)."""
+    from hydrotools.constants import KPC
+    from hydrotools.post.fof import friends_of_friends, linking_length, number_groups
+    from hydrotools.post.fof_stream import streamed_roots
+
+    _split(cosmo_path, tmp_path / "c", 3, drop_star_masses=False)
+    whole, parts = open_snapshot(cosmo_path), open_snapshot(tmp_path / "c.0.hdf5")
+    m = whole.meta
+    to_unit = m.hubble / (m.scale_factor * KPC)
+    box = m.box_cm * to_unit
+    pos = whole.particles(1, ["Coordinates"], comoving=False)["Coordinates"].values * to_unit
+    ids = whole.stored(1, "ParticleIDs")
+    ll = linking_length(box, len(ids))
+    ds = parts.particles(1, ["Coordinates"], comoving=False, chunk_size=8192)
+    root = streamed_roots(
+        ds, to_unit, box, ll, slabs=4, stream=Stream("threads", 2), chunk_size=8192
+    )
+    for members in (2, 32):
+        ref = friends_of_friends(pos, box, ll, ids, members)
+        assert ref.max() >= 10 and np.any(ref < 0)
+        np.testing.assert_array_equal(number_groups(root, ids, members), ref)
