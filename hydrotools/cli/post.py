@@ -1518,7 +1518,8 @@ def sfh_cmd(snapshot, units_text, bins, output, png, force):
         check_output(png, force)
     snap = _open(snapshot, units_text)
     check_not_input([output, png], snap.meta.files)
-    ds = star_history(read_stars(snap), bins)
+    with _stream() as stream:
+        ds = star_history(read_stars(snap, stream=stream), bins)
     # a comoving SFR density, read from the stored values whatever the frame
     ds.attrs.setdefault("units_frame", "comoving" if snap.meta.comoving else "physical")
     _write(ds, output, snap, _parameters(snapshot, bins=bins), force)

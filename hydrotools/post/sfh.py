@@ -115,9 +115,19 @@ def _gadget_cosmology(snap: Snapshot) -> tuple[float, float, float]:
     return om, float(p["OmegaBaryon"]), float(p.get("HubbleParam", snap.meta.hubble))
 
 
-def read_stars(snap: Snapshot, allow_none: bool = False) -> StarRecord:
+def _positive_sum(part: dict[str, np.ndarray], offset: int) -> float:
+    """A chunk's total star formation rate: SWIFT's negative values are the last star
+    formation times, not rates."""
+    sfr = part["StarFormationRate"]
+    return float(np.sum(np.where(sfr > 0, sfr, 0.0)))
+
+
+def read_stars(snap: Snapshot, allow_none: bool = False, stream: Any = None) -> StarRecord:
     """The formation record of ``snap``'s stars (PartType4); InputError without stars unless
-    ``allow_none`` (a run before its first star: an empty record)."""
+    ``allow_none`` (a run before its first star: an empty record). The stars' formation
+    times and masses are read whole (stars are a fraction of the particles); the gas's total
+    star formation rate is summed chunk by chunk on ``stream`` (a
+    :class:`~hydrotools.post.chunked.Stream`; default one thread)."""
     from hydrotools.io.readers.swift import SwiftReader
 
     m = snap.meta
@@ -158,9 +168,12 @@ def read_stars(snap: Snapshot, allow_none: bool = False) -> StarRecord:
     box_mpc = m.box * m.units["UnitLength_in_cm"] / hubble / H.MPC  # comoving
     gas_sfr = None
     if m.counts.get(0, 0) and "StarFormationRate" in snap.fields(0):
-        sfr = np.asarray(snap.particles(0, ["StarFormationRate"])["StarFormationRate"].values)
-        # SWIFT's negative values are the last star formation times, not rates
-        gas_sfr = float(np.sum(np.where(sfr > 0, sfr, 0.0))) * YEAR / M_SUN
+        from hydrotools.post.chunked import Stream, run
+
+        stream = stream or Stream()
+        gas = snap.particles(0, ["StarFormationRate"])
+        total = run(gas, ["StarFormationRate"], _positive_sum, stream, stream.chunk(8))
+        gas_sfr = float(total or 0.0) * YEAR / M_SUN
     return StarRecord(
         source=str(m.path),
         comoving=m.comoving,
