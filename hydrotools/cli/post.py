@@ -791,7 +791,8 @@ def powerspectrum_cmd(
     parts = [snap.particles(t, ["Coordinates", "Masses"], comoving=True) for t in types]
     box = float(m.box_cm[0] / (m.scale_factor if m.comoving else 1.0) * to_unit)
     n_all = sum(p.sizes["particle"] for p in parts)
-    with _stream() as stream, _progress(n_all, "mass assignment") as bar:
+    passes = 2 if interlace else 1  # the interlaced mesh is a second pass
+    with _stream() as stream, _progress(passes * n_all, "mass assignment") as bar:
         r = power_of_particles(
             parts,
             to_unit,

@@ -31,7 +31,7 @@ comoving Mpc/h for cosmological snapshots.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -67,11 +67,11 @@ def _mesh_transform(rho: np.ndarray, box: float, n: int, workers: int) -> np.nda
 
 
 def mesh_partial(
-    pos: np.ndarray, mass: np.ndarray, box: float, n: int, assignment: str, interlace: bool
+    pos: np.ndarray, mass: np.ndarray, box: float, n: int, assignment: str, shift: bool = False
 ) -> dict[str, np.ndarray | float]:
-    """One chunk's share of :func:`power_spectrum`: its mass on the mesh (and on the mesh
-    shifted by half a cell, interlaced), and its sums of m and m^2. Assignment is linear in
-    the particles, so the shares of the chunks add up to the whole set's meshes.
+    """One chunk's share of :func:`power_spectrum`: its mass on the mesh (``shift``: on the
+    mesh shifted by half a cell, the interlaced one), and its sums of m and m^2. Assignment
+    is linear in the particles, so the shares of the chunks add up to the whole set's mesh.
 
     Parameters
     ----------
@@ -81,20 +81,17 @@ def mesh_partial(
     box : float
     n : int
     assignment : {"cic", "tsc"}
-    interlace : bool
+    shift : bool
 
     Returns
     -------
     dict
-        ``rho``, shape (1 or 2, n, n, n) [mass / length^3]; ``mass``, ``mass2`` (floats).
+        ``rho``, shape (n, n, n) [mass / length^3]; ``mass``, ``mass2`` (floats).
     """
     pos = np.ascontiguousarray(pos, dtype=np.float64)
     mass = np.ascontiguousarray(mass, dtype=np.float64)
-    order = ORDERS[assignment]
-    rho = np.empty((2 if interlace else 1, n, n, n))
-    rho[0] = assign(np.mod(pos, box), mass, n, box, order)
-    if interlace:
-        rho[1] = assign(np.mod(pos + 0.5 * box / n, box), mass, n, box, order)
+    x = np.mod(pos + 0.5 * box / n, box) if shift else np.mod(pos, box)
+    rho = assign(x, mass, n, box, ORDERS[assignment])
     return {"rho": rho, "mass": float(np.sum(mass)), "mass2": float(np.sum(mass**2))}
 
 
@@ -163,10 +160,16 @@ def power_spectrum(
     check_settings(box, n_mesh, assignment)
     if pos.shape[0] == 0:
         raise InputError("power spectrum: needs particles with finite positions, masses > 0")
+    n = int(n_mesh)
+    meshes = (
+        mesh_partial(pos, mass, box, n, assignment, shift)
+        for shift in (False, True)[: 1 + interlace]
+    )
     return power_from_mesh(
-        mesh_partial(pos, mass, box, int(n_mesh), assignment, interlace),
+        meshes,
         box,
         assignment,
+        interlace=interlace,
         deconvolve=deconvolve,
         subtract_shot_noise=subtract_shot_noise,
         dk=dk,
@@ -186,27 +189,31 @@ def check_settings(box: float, n_mesh: int, assignment: str) -> None:
 
 
 def power_from_mesh(
-    mesh: dict[str, np.ndarray | float],
+    meshes: Iterator[dict[str, np.ndarray | float]],
     box: float,
     assignment: str,
     *,
+    interlace: bool = False,
     deconvolve: bool = True,
     subtract_shot_noise: bool = True,
     dk: float | None = None,
     k_max: float | None = None,
     workers: int = 1,
 ) -> dict[str, np.ndarray | float]:
-    """:func:`power_spectrum` of the meshes of :func:`mesh_partial` (added over chunks):
-    the same arguments and result; interlaced when ``mesh["rho"]`` holds two meshes."""
+    """:func:`power_spectrum` of the meshes of :func:`mesh_partial` (each added over the
+    chunks): the same arguments and result. ``meshes`` yields the mesh, then (``interlace``)
+    the shifted one; each is transformed before the next is asked for, so one mesh is held
+    at a time."""
+    mesh = next(meshes)
     rho = mesh["rho"]
-    interlace = rho.shape[0] == 2
-    n, order = rho.shape[1], ORDERS[assignment]
+    n, order = rho.shape[0], ORDERS[assignment]
     cell = box / n
     volume = box**3
-    delta_k = _mesh_transform(rho[0], box, n, workers)
+    delta_k = _mesh_transform(rho, box, n, workers)
+    del rho, mesh["rho"]
     kx, kz = _axis_k(n, box, half=False), _axis_k(n, box, half=True)
     if interlace:
-        shifted = _mesh_transform(rho[1], box, n, workers)
+        shifted = _mesh_transform(next(meshes)["rho"], box, n, workers)
         phase = np.exp(0.5j * cell * kx)
         phase_z = np.exp(0.5j * cell * kz)
         shifted *= phase[:, None, None] * phase[None, :, None] * phase_z[None, None, :]
@@ -272,7 +279,7 @@ def _power_chunk(ctx: dict[str, Any], part: dict[str, np.ndarray], offset: int) 
     pos = np.asarray(part["Coordinates"], dtype=np.float64) * ctx["to_unit"]
     mass = np.asarray(part["Masses"], dtype=np.float64)
     check_particles(pos, mass)
-    return mesh_partial(pos, mass, ctx["box"], ctx["n"], ctx["assignment"], ctx["interlace"])
+    return mesh_partial(pos, mass, ctx["box"], ctx["n"], ctx["assignment"], ctx["shift"])
 
 
 def power_of_particles(
@@ -290,7 +297,8 @@ def power_of_particles(
 ) -> dict[str, np.ndarray | float]:
     """:func:`power_spectrum` of snapshot particles, streamed: each chunk's mass is
     assigned to the mesh by its task (:func:`mesh_partial`), the meshes are added, and the
-    FFT and bins run once here.
+    FFT and bins run once here; interlaced, the shifted mesh is a second pass over the
+    particles (one mesh held at a time).
 
     Parameters
     ----------
@@ -314,36 +322,49 @@ def power_of_particles(
     check_settings(box, n_mesh, assignment)
     stream = stream or Stream()
     n = int(n_mesh)
-    fixed = (2 if interlace else 1) * n**3 * 8  # the meshes of one partial result
+    fixed = n**3 * 8  # one mesh: the two of an interlaced P(k) are made in two passes
     # held at once: per worker its task's sum and a chunk's share; here the sum and one
     # result coming in
     copies = 2 * stream.workers + 2
     chunk = chunk_size or stream.chunk(8 * 8, fixed, f"a P(k) on a {n}^3 mesh", copies)
     total_n = sum(ds.sizes["particle"] for ds in particles)
     per_task = max(1, -(-total_n // (chunk * 2 * stream.workers)))  # a few meshes per worker
-    ctx = {"to_unit": to_unit, "box": box, "n": n, "assignment": assignment}
-    ctx["interlace"] = bool(interlace)
-    mesh, before = None, 0
+    passes = 2 if interlace else 1
+    for ds in particles:
+        require(ds, ["Coordinates", "Masses"], "a power spectrum")
+
+    def meshes(runner: Any) -> Iterator[dict[str, Any]]:
+        """The mesh of each pass (unshifted, then shifted), added over the chunks of
+        every type."""
+        for k in range(passes):
+            ctx = {"to_unit": to_unit, "box": box, "n": n, "assignment": assignment}
+            ctx["shift"] = bool(k)
+            mesh, before = None, k * total_n
+            for ds in particles:
+
+                def done(m: int, before: int = before) -> None:
+                    if progress is not None:
+                        progress(before + m)
+
+                part = run(
+                    ds,
+                    ["Coordinates", "Masses"],
+                    functools.partial(_power_chunk, ctx),
+                    runner,
+                    chunk,
+                    per_task=per_task,
+                    batch=runner.workers,
+                    progress=done,
+                )
+                mesh = add(mesh, part)
+                before += ds.sizes["particle"]
+            if mesh is None:
+                raise InputError(
+                    "power spectrum: needs particles with finite positions, masses > 0"
+                )
+            yield mesh
+
     with stream.session() as runner:
-        for ds in particles:
-            require(ds, ["Coordinates", "Masses"], "a power spectrum")
-
-            def done(k: int, before: int = before) -> None:
-                if progress is not None:
-                    progress(before + k)
-
-            part = run(
-                ds,
-                ["Coordinates", "Masses"],
-                functools.partial(_power_chunk, ctx),
-                runner,
-                chunk,
-                per_task=per_task,
-                batch=runner.workers,
-                progress=done,
-            )
-            mesh = add(mesh, part)
-            before += ds.sizes["particle"]
-    if mesh is None:
-        raise InputError("power spectrum: needs particles with finite positions, masses > 0")
-    return power_from_mesh(mesh, box, assignment, **options)
+        return power_from_mesh(
+            meshes(runner), box, assignment, interlace=bool(interlace), **options
+        )
