@@ -2,7 +2,8 @@
 # TREECOOL cooling and SH03 star formation with t0* = 1.5 Gyr: the set-up of the GADGET-4 run
 # of ../shared/data (PMGRID 64, softening 10.4 kpc/h, CourantFac 0.15 = our 0.3, MaxSizeTimestep
 # 0.01). Initial conditions: `hydrotools ic cosmo sfr -o sfr_ics.hdf5` (--set ic_file=...).
-# With global time steps this takes hours here (see the README's comoving runs).
+# With individual steps and the split PM step, 2 x 16^3 (sfr16) reaches z = 0 in ~16 min here
+# under load; this box has 8x the particles (see the README's comoving runs).
 problem: cosmo
 dim: 3
 resolution: 32
