@@ -128,6 +128,21 @@ def _net_cooling_at(nH, T, i, w, x_guess, table, params):
 
 
 @numba.njit(inline="always", **_JIT)
+def _cool_heat_at(nH, T, i, w, x_guess, table, params):
+    """(cooling, heating, x_e, n_iter): the channels of :func:`_net_cooling_at` summed apart,
+    the first 11 (cooling; Compton below T_CMB counts negative) and the photo-heating."""
+    r = solve_equilibrium_at(nH, i, w, x_guess, table, params)
+    c = channels(nH, T, i, w, r[0], r[1], r[2], r[3], r[4], r[5], table, params)
+    cool = 0.0
+    for k in range(N_COOLING_CHANNELS):
+        cool += c[k]
+    heat = 0.0
+    for k in range(N_COOLING_CHANNELS, N_CHANNELS):
+        heat += c[k]
+    return cool, heat, r[5], r[6]
+
+
+@numba.njit(inline="always", **_JIT)
 def mu_of(xe: float, params: np.ndarray) -> float:
     """Mean molecular weight (1 + 4y) / (1 + y + x_e)."""
     y = params[P_Y]
@@ -195,6 +210,37 @@ def lookup_state_log10(nH, log10T, lookup):
     heat = 10.0 ** _bilinear_at(lookup, L_HEADER + n, i, j, ny, wx, wy)
     xe = _bilinear_at(lookup, L_HEADER + 2 * n, i, j, ny, wx, wy)
     return nH * nH * (cool - heat), xe
+
+
+@numba.njit(inline="always", **_JIT)
+def lookup_cool_heat_log10(nH, log10T, lookup):
+    """(cooling, heating [erg s^-1 cm^-3], x_e) from a packed table at log10 T, interpolated
+    as in :func:`lookup_state_log10` (whose Lambda_net is their difference)."""
+    nx = int(lookup[L_NX])
+    ny = int(lookup[L_NY])
+    sx = min(max((np.log10(nH) - lookup[L_X0]) * lookup[L_INVDX], 0.0), nx - 1.0)
+    sy = min(max((log10T - lookup[L_Y0]) * lookup[L_INVDY], 0.0), ny - 1.0)
+    i = min(int(sx), nx - 2)
+    j = min(int(sy), ny - 2)
+    wx = sx - i
+    wy = sy - j
+    n = nx * ny
+    n2 = nH * nH
+    cool = n2 * 10.0 ** _bilinear_at(lookup, L_HEADER, i, j, ny, wx, wy)
+    heat = n2 * 10.0 ** _bilinear_at(lookup, L_HEADER + n, i, j, ny, wx, wy)
+    return cool, heat, _bilinear_at(lookup, L_HEADER + 2 * n, i, j, ny, wx, wy)
+
+
+@numba.njit(inline="always", **_JIT)
+def cool_heat_state_ln(nH, T, lnT, x_guess, table, params, lookup):
+    """(cooling, heating [erg s^-1 cm^-3], x_e, n_iter) of equilibrium gas at T = exp(lnT):
+    :func:`net_cooling_state_ln` with Lambda_net's two signs apart (the implicit step bounds
+    each by its own slope)."""
+    if lookup.size == 0:
+        i, w = table_index_ln(lnT, params)
+        return _cool_heat_at(nH, T, i, w, x_guess, table, params)
+    cool, heat, xe = lookup_cool_heat_log10(nH, lnT * _INV_LN10, lookup)
+    return cool, heat, xe, 0
 
 
 @numba.njit(inline="always", **_JIT)

@@ -29,7 +29,9 @@ def regula_falsi(g, args, a, fa, b, fb, state, f_tol, x_tol, max_iter):
     state : float
         The state at ``b``.
     f_tol, x_tol : float
-        Stop when ``|f| <= f_tol`` or the bracket is narrower than ``x_tol``.
+        Stop when ``|f| <= f_tol``, when ``|f|`` over the chords' slopes to both ends is
+        below ``x_tol / 10`` (the iterate is that close to the root), or when the bracket is
+        narrower than ``x_tol``.
     max_iter : int
         Iteration bound.
 
@@ -46,6 +48,13 @@ def regula_falsi(g, args, a, fa, b, fb, state, f_tol, x_tol, max_iter):
             return c, state, -1
         if abs(fc) <= f_tol:
             return c, state, 0
+        # |f_c| / g' is the distance to the root: with the chords from c to both ends steeper
+        # than 10 |f_c| / x_tol, c is within ~x_tol / 10 of it (a steep g reaches f_tol
+        # only below rounding, and regula falsi keeps one end, so the bracket may not shrink)
+        if c != a and c != b:
+            m = min(abs((fc - fa) / (c - a)), abs((fc - fb) / (c - b)))
+            if abs(fc) * 10.0 <= x_tol * m:
+                return c, state, 0
         if (fc > 0.0) != (fb > 0.0):
             a, fa = b, fb
         else:  # Anderson-Bjorck: scale the retained end by 1 - f_c / f_b (0.5 if that is <= 0)

@@ -196,3 +196,34 @@ def test_step_finds_the_first_root_the_gas_meets(cie):
         assert st == 0
         # the scan's spacing is 1e-3 in ln T
         assert T == pytest.approx(first, rel=2e-3), (guess, T, first)
+
+
+@pytest.mark.parametrize(
+    ("uvb", "z", "shielding"),
+    [("none", 0.0, "none"), ("treecool", 0.5, "none"), ("treecool", 2.5, "rahmati13")],
+)
+def test_rate_slope_bounds_hold(uvb, z, shielding):
+    """The slope bounds that let the implicit step skip ahead (evolve.K_COOL, K_HEAT: on
+    d ln C / d ln T and -d ln H / d ln T above each T) hold on a scan other than the one they
+    were measured on (n_H offset by half a grid step, other redshifts, another T spacing)."""
+    from hydrotools.cooling import CoolingModel, uvb_from_name
+    from hydrotools.cooling.cooling import CHANNEL_NAMES
+    from hydrotools.cooling.equilibrium import P_TCMB
+    from hydrotools.cooling.evolve import K_COOL, K_DLOG_T, K_HEAT, K_LOG_T0
+
+    m = CoolingModel(0.76, uvb_from_name(uvb), z, self_shielding=shielding)
+    lT = np.arange(1.6, 8.9, 0.0037)
+    T = 10**lT
+    kbin = np.clip(((lT[:-1] - K_LOG_T0) / K_DLOG_T).astype(int), 0, K_COOL.size - 1)
+    for lnH in np.arange(-6.6, 3.5, 1.0):
+        ch = m.channels(np.full(T.size, 10**lnH), T)
+        C = sum(ch[k] for k in CHANNEL_NAMES[:11])
+        H = sum(ch[k] for k in CHANNEL_NAMES[11:])
+        dlnT = np.diff(np.log(T))
+        ok = (C[1:] > 1e-250) & (C[:-1] > 1e-250) & (T[:-1] > 10 * m.params[P_TCMB])
+        sc = np.diff(np.log(np.where(C > 1e-250, C, 1.0))) / dlnT
+        # each K bounds every T above its bin: the neighbour pair's lower end picks it
+        assert np.all(sc[ok] <= K_COOL[kbin][ok]), (lnH, np.max(sc[ok] / K_COOL[kbin][ok]))
+        if uvb != "none":
+            sh = -np.diff(np.log(H)) / dlnT
+            assert np.all(sh <= K_HEAT[kbin]), (lnH, np.max(sh / K_HEAT[kbin]))
