@@ -42,10 +42,14 @@ def cells(n: int, seed: int = 1):
     return 10 ** rng.uniform(-6, 2, n), 10 ** rng.uniform(2, 8, n)
 
 
-def grackle(n: int, radiative_cooling: bool = True):
-    """gracklepy's primordial_chemistry = 1 without a UV background, in units of m_p cm^-3,
-    kpc and Myr, and a FluidContainer of n cells (``radiative_cooling``: Grackle's
-    with_radiative_cooling)."""
+def grackle(
+    n: int, radiative_cooling: bool = True, data_file: str | None = None, redshift: float = 0.0
+):
+    """gracklepy's primordial_chemistry = 1, in units of m_p cm^-3, kpc and Myr, and a
+    FluidContainer of n cells (``radiative_cooling``: Grackle's with_radiative_cooling).
+    Without ``data_file`` there is no UV background; with one (a Grackle data file such as
+    CloudyData_UVB=HM2012.h5) its UVBRates are the background, at ``redshift`` (the Compton
+    term's too: a = 1 / (1 + z) in physical coordinates)."""
     from gracklepy import FluidContainer, chemistry_data
 
     c = chemistry_data()
@@ -53,10 +57,12 @@ def grackle(n: int, radiative_cooling: bool = True):
     c.with_radiative_cooling = int(radiative_cooling)
     c.primordial_chemistry = 1
     c.metal_cooling = 0
-    c.UVbackground = 0
+    c.UVbackground = int(data_file is not None)
+    if data_file is not None:
+        c.grackle_data_file = str(data_file)
     c.comoving_coordinates = 0
     c.a_units = 1.0
-    c.a_value = 1.0
+    c.a_value = 1.0 / (1.0 + redshift)
     c.density_units = M_PROTON
     c.length_units = 3.085677581e21
     c.time_units = 1e6 * YEAR
