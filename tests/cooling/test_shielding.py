@@ -15,7 +15,12 @@ from hydrotools.io import open_dataset
 
 # Rahmati et al. (2013) Table 2, typed here from the paper (not from the package):
 # z: (n_H,SSh [cm^-3], alpha_1, alpha_2, beta, 1 - f)
-TABLE2 = {0.0: (10**-2.94, -3.98, -1.09, 1.29, 0.99), 3.0: (10**-2.13, -1.99, -0.88, 1.72, 0.96)}
+TABLE2 = {
+    0.0: (10**-2.94, -3.98, -1.09, 1.29, 0.99),
+    3.0: (10**-2.13, -1.99, -0.88, 1.72, 0.96),
+    4.0: (10**-2.23, -2.05, -0.75, 1.93, 0.98),
+    5.0: (10**-2.35, -2.63, -0.57, 1.77, 0.99),
+}
 
 
 def rahmati_eq14(nH, z):
@@ -24,7 +29,7 @@ def rahmati_eq14(nH, z):
     return omf * (1 + (nH / n0) ** b) ** a1 + (1 - omf) * (1 + nH / n0) ** a2
 
 
-@pytest.mark.parametrize("z", [0.0, 3.0])
+@pytest.mark.parametrize("z", [0.0, 3.0, 4.0, 5.0])
 def test_HI_fraction_follows_rahmati_curve(z):
     m = CoolingModel(0.76, uvb_from_name("treecool"), z, self_shielding="rahmati13")
     bare = CoolingModel(0.76, uvb_from_name("treecool"), z)
@@ -46,7 +51,8 @@ def test_HI_fraction_follows_rahmati_curve(z):
     np.testing.assert_allclose(eq["x_HI"][low], b["x_HI"][low], rtol=1e-2)
     assert np.all(eq["x_HI"] >= b["x_HI"] * (1 - 1e-12))
     j = np.argmin(np.abs(nH - 10 * TABLE2[z][0]))  # ten times the shielding density
-    assert eq["x_HI"][j] > 0.5 > 2 * b["x_HI"][j], (eq["x_HI"][j], b["x_HI"][j])
+    # (at z = 5 the weaker background leaves the bare gas there 36% neutral already)
+    assert eq["x_HI"][j] > max(0.5, 2 * b["x_HI"][j]), (eq["x_HI"][j], b["x_HI"][j])
     assert np.all(np.diff(eq["x_HI"]) > 0)
 
 
