@@ -12,7 +12,11 @@ root finder:
 
 The root is bracketed by stepping from T_old in factors of 1.1 in the direction the net rate
 points (downward when cooling, upward when heating), the way GADGET brackets its implicit
-cooling step, so the root found is the first one the gas meets; regula falsi with the
+cooling step, so the root found is the first one the gas meets. Longer steps are taken only
+where they cannot skip a root: where bounds on the slopes of the cooling and heating rates
+(:data:`K_COOL`, :data:`K_HEAT`) prove that g keeps its sign over them, and down the
+Boltzmann cliff below the H0 peak, where g rises monotonically with T and the walk jumps to
+the root of a fitted exp(-E/T) model (:func:`_cliff_root`). Regula falsi with the
 Anderson-Bjorck modification (Anderson & Bjorck 1973: the retained end's value is scaled by
 1 - f_new / f_prev instead of Illinois' 1/2; 15% faster here) then converges to
 ``|d ln T| <= 1e-12``. The answer is never below ``u(T_min)`` of the rate
