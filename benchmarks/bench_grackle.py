@@ -133,7 +133,7 @@ def main() -> None:
         gas_step(
             u,
             rho,
-            dt,
+            dts,
             act,
             True,
             False,
