@@ -39,3 +39,19 @@ def katz96_z3() -> CoolingModel:
 def treecool_z0() -> CoolingModel:
     """GADGET-4's TREECOOL background at z = 0."""
     return CoolingModel(0.76, uvb_from_name("treecool"), 0.0)
+
+
+@pytest.fixture(scope="session")
+def pancake(tmp_path_factory):
+    """The 2 x 8^3 Zel'dovich pancake of configs/cosmo/zeldovich.yaml, z = 100 -> 2, global
+    steps of <= 0.05 in ln a, two snapshots (evenly in ln a) written to a folder: ``(cfg,
+    folder, result)``. One run for the session: tests/test_sph_comoving.py checks it against
+    the analytic solution, its snapshots, diagnostics and resume, and
+    tests/test_sph_comoving_bins.py compares individual steps with it. Its users read the
+    folder and never write into it."""
+    from hydrotools.sph.simulation import run
+    from tests.test_sph_comoving import pancake_config
+
+    cfg = pancake_config(8, "n_snapshots=2", "max_step_log_a=0.05")
+    out = tmp_path_factory.mktemp("pancake")
+    return cfg, out, run(cfg, out)

@@ -83,13 +83,8 @@ def errors_against_theory(snap: dict, H0: float) -> dict[str, float]:
     return out
 
 
-@pytest.fixture(scope="module")
-def pancake(tmp_path_factory):
-    """2 x 8^3 pancake, z = 100 -> 2, two snapshots (evenly in ln a), written to a folder."""
-    cfg = pancake_config(8, "n_snapshots=2", "max_step_log_a=0.05")
-    out = tmp_path_factory.mktemp("pancake")
-    result = run(cfg, out)
-    return cfg, out, result
+# the pancake fixture (2 x 8^3, z = 100 -> 2, global steps) is tests/conftest.py's, shared
+# with test_sph_comoving_bins
 
 
 def test_pancake_follows_zeldovich(pancake):

@@ -1,8 +1,9 @@
 """Individual power-of-two time steps in ln a for comoving runs
 (:func:`hydrotools.sph.timebins.advance_comoving`; Springel 2005, sections 3-4).
 
-Cost: one 2 x 8^3 pancake z = 100 -> 2 with individual steps (~140 system steps), its
-global-step twin and resume, a 2 x 8^3 lattice and two short one-bin runs: ~25 s on 2
+Cost: one 2 x 8^3 pancake z = 100 -> 2 with individual steps (~140 system steps) and its
+resume (its global-step twin is the session's ``pancake`` of tests/conftest.py, which
+test_sph_comoving runs anyway), a 2 x 8^3 lattice and two short one-bin runs: ~20 s on 2
 loaded cores once the numba cache is warm.
 """
 
@@ -30,14 +31,13 @@ INDIVIDUAL = "scheme.time_steps=individual"
 
 
 @pytest.fixture(scope="module")
-def pancakes(tmp_path_factory):
-    """The 2 x 8^3 pancake z = 100 -> 2 (two snapshots), with global and individual steps."""
-    out = {}
-    for name, extra in (("global", ()), ("individual", (INDIVIDUAL,))):
-        cfg = pancake_config(8, "n_snapshots=2", "max_step_log_a=0.05", *extra)
-        folder = tmp_path_factory.mktemp(name)
-        out[name] = cfg, folder, run(cfg, folder)
-    return out
+def pancakes(pancake, tmp_path_factory):
+    """The 2 x 8^3 pancake z = 100 -> 2 (two snapshots), with global steps (the session's
+    run of tests/conftest.py, which test_sph_comoving checks against theory) and with
+    individual steps."""
+    cfg = pancake_config(8, "n_snapshots=2", "max_step_log_a=0.05", INDIVIDUAL)
+    folder = tmp_path_factory.mktemp("individual")
+    return {"global": pancake, "individual": (cfg, folder, run(cfg, folder))}
 
 
 def test_pancake_with_individual_steps_matches_theory_as_global_steps_do(pancakes):
