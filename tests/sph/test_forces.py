@@ -17,8 +17,15 @@ def direct(p, prm, f_grad, balsara):
     acc = np.zeros((n, 3))
     dA = np.zeros(n)
     du = np.zeros(n)
+    box = prm.length[: prm.dim]
     for i in range(n):
-        for j in range(n):
+        # the candidates j: every pair closer than max(H_i, H_j), found with numpy (with a
+        # 1e-9 margin over the pair's own test below, which decides); the others add nothing,
+        # and skipping them in Python takes the sum from O(N^2) to O(N N_ngb) iterations
+        sep = p.pos[i] - p.pos
+        sep[:, : prm.dim] -= box * np.rint(sep[:, : prm.dim] / box)
+        near = np.sqrt((sep * sep).sum(axis=1)) < (1.0 + 1e-9) * np.maximum(p.H[i], p.H)
+        for j in np.flatnonzero(near):
             if i == j:
                 continue
             d = p.pos[i] - p.pos[j]
