@@ -3,7 +3,7 @@ cools as (1+z)^2 before structure forms, and the dark-matter box's largest scale
 D(a)^2 while the whole box keeps the Layzer-Irvine equation. ICs from ``hydrotools ic cosmo``
 (make_cosmo_ics), runs by the SPH engine, P(k) by ``hydrotools.post.power``. Cost: ~25 s
 (2 x 8^3 to z = 25; 16^3 DM to z = 2 and 8^3 DM to z = 0, both in steps of <= 0.05 in
-ln a), the 32^3 growth and the 16^3 Layzer-Irvine runs ``slow``.
+ln a), the 32^3 growth and the 16^3 and 32^3 Layzer-Irvine runs ``slow``.
 """
 
 from __future__ import annotations
@@ -181,12 +181,14 @@ def test_dm_box_keeps_the_layzer_irvine_equation(tmp_path):
 
 
 @pytest.mark.slow
-def test_dm_box_16_keeps_the_layzer_irvine_equation(tmp_path):
-    """The same at 16^3 with the shipped steps of <= 0.01 in ln a (660 steps; minutes): both
+@pytest.mark.parametrize("n", [16, 32])
+def test_dm_box_large_keeps_the_layzer_irvine_equation(tmp_path, n):
+    """The same at 16^3 and at the shipped 32^3 (dmonly.yaml as it is), with the shipped
+    steps of <= 0.01 in ln a (660 and 800 steps; ~4 and ~30 minutes on 2 loaded cores): both
     integrated forms of the equation, the one over ln a as test_sph_comoving_growth writes
-    it (the lattice's W through the quadrature) included. Measured 0.09% (a d(K + W) form)
-    and 0.22% (ln a form) at most."""
-    ds = _dm_box_to_z0(tmp_path, 16)
+    it (the lattice's W through the quadrature) included. Measured at most 0.09% and 0.22%
+    at 16^3, 0.055% and 0.135% at 32^3 (the a d(K + W) form, then the ln a form)."""
+    ds = _dm_box_to_z0(tmp_path, n)
     a, K, W = (ds[k].values for k in ("time", "kinetic_energy", "potential_energy"))
     assert np.abs(cosmic_energy_residual(ds)).max() < 0.01 * abs(a[-1] * W[-1])
     lna, f = np.log(a), 2 * K + W

@@ -128,8 +128,13 @@ def shrunk(src, dst, **values):
 # resolutions an order needs. The physics of each command is tested where the command's code
 # is (tests/cooling, sfr, sph, grid); this proves the pipeline: every rule runs, every dataset
 # opens and describes itself, the report shows every figure, reruns replan only what changed.
+# One numba thread per job (the default is 2, which on the 2 cores the suite gets makes each
+# kernel job run alone): the jobs are small and spend most of their time starting Python and
+# loading their kernels, which two jobs side by side do in half the time; the threads key
+# itself is test_the_threads_key_sets_each_kernel_jobs_threads's.
 TINY = """
 results: results
+threads: 1
 cooling:
   config: configs/cooling.yaml
   redshifts: [0.0]
