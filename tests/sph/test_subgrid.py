@@ -173,10 +173,14 @@ def test_sf_box_forms_stars_at_the_sh03_rate(tmp_path, chemistry):
         np.testing.assert_allclose(he, (1 - 0.76) / (4 * 0.76), rtol=1e-14)
 
 
-def test_resume_with_stars_reaches_the_same_state(tmp_path):
-    """Star formation draws its random numbers from (seed, time), so a resumed run forms the
-    same stars as the uninterrupted one (1e-12, as the hydro resume test)."""
-    cfg = build(SPHRunConfig, _merge(SF_BOX, t_end=0.04))
+@pytest.mark.parametrize("steps", ["global", "individual"])
+def test_resume_with_stars_reaches_the_same_state(tmp_path, steps):
+    """Star formation draws its random numbers from (seed, time, stream), and outputs end
+    intervals where every particle is synchronised (individual steps too), so a resumed run
+    forms the same stars as the uninterrupted one (1e-12, as the hydro resume test)."""
+    spec = _merge(SF_BOX, t_end=0.04)
+    spec["scheme"] = {"time_steps": steps}
+    cfg = build(SPHRunConfig, spec)
     run(cfg, tmp_path / "full")
     run(cfg, tmp_path / "part")
     (tmp_path / "part" / "snapshot_001.hdf5").unlink()

@@ -19,7 +19,7 @@ from hydrotools.config import build, load_config
 from hydrotools.io import read_snapshot
 from hydrotools.sph.boxes import box_checks
 from hydrotools.sph.config import SPHRunConfig
-from hydrotools.sph.simulation import SPHSimulation, gas_particle_mass, run
+from hydrotools.sph.simulation import SPHSimulation, gas_particle_mass
 from hydrotools.sph.subgrid import Subgrid
 from hydrotools.sph.timebins import TIME_BIN, advance, advance_comoving
 from tests.sph.test_subgrid import COOLING_BOX, SF_BOX, _merge, _run
@@ -87,22 +87,6 @@ def test_sf_box_with_individual_steps_forms_stars_at_the_sh03_rate(tmp_path):
     P_eff = sub.sh03.evaluate(gas["Density"] * units.density)["P_eff"]
     P = gas["Pressure"] * units.mass / (units.length * units.time**2)
     assert np.allclose(P, P_eff, rtol=1e-2), np.max(np.abs(P / P_eff - 1))
-
-
-def test_resume_with_stars_and_individual_steps_reaches_the_same_state(tmp_path):
-    """Outputs end intervals where every particle is synchronised, and star formation draws
-    from (seed, time, stream): a resumed run forms the same stars (1e-12)."""
-    cfg = build(SPHRunConfig, _individual(_merge(SF_BOX, t_end=0.04)))
-    run(cfg, tmp_path / "full")
-    run(cfg, tmp_path / "part")
-    (tmp_path / "part" / "snapshot_001.hdf5").unlink()
-    run(cfg, tmp_path / "part", resume=True)
-    a = read_snapshot(tmp_path / "full" / "snapshot_001.hdf5")
-    b = read_snapshot(tmp_path / "part" / "snapshot_001.hdf5")
-    assert len(a["stars"]["Masses"]) > 0
-    for group in ("gas", "stars"):
-        for name in ("Coordinates", "Masses", "ParticleIDs"):
-            np.testing.assert_allclose(b[group][name], a[group][name], rtol=1e-12, atol=0)
 
 
 def test_every_particle_gets_physics_over_exactly_the_interval_sedov(tmp_path):
