@@ -92,21 +92,21 @@ def test_small_sph_runs_step_on_one_thread(monkeypatch):
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
 def test_kernels_in_dask_threads_follow_the_chosen_count(monkeypatch):
-    """numba's thread count is per thread: post's per-particle blocks, which dask runs in its
-    own threads, take the count of --threads (use_threads) there too."""
-    import dask
+    """numba's thread count is per thread: post's chunks, which dask runs in its own threads
+    (:func:`hydrotools.post.chunked.run`), take the count of --threads (use_threads) there
+    too."""
     import xarray as xr
 
-    from hydrotools.post.chunked import per_particle
+    from hydrotools.post.chunked import Stream, concatenate, run
 
     seen = []
 
-    def func(block):
+    def func(part, offset):
         seen.append(numba.get_num_threads())
-        return {"y": block["x"] * 2}
+        return {"y": part["x"] * 2}
 
     gas = xr.Dataset({"x": ("particle", np.arange(100.0))})
     monkeypatch.setattr(threads, "_chosen", 1)
-    (y,) = dask.compute(per_particle(func, gas, ["x"], ["y"], chunk_size=10)["y"])
-    assert np.array_equal(y, 2 * np.arange(100.0))
+    out = run(gas, ["x"], func, Stream("threads", workers=2), 10, combine=concatenate)
+    assert np.array_equal(out["y"], 2 * np.arange(100.0))
     assert set(seen) == {1}

@@ -108,21 +108,6 @@ def test_every_particle_gets_physics_over_exactly_the_interval_sedov(tmp_path):
     np.testing.assert_allclose(spy.total[p.ids], 0.01, rtol=1e-12)
 
 
-def test_every_particle_gets_physics_over_exactly_the_interval_comoving():
-    """The 2 x 8^3 pancake z = 100 -> 10 in ln a: each gas particle's cosmic time handed to
-    the physics adds up to the cosmic time of the interval (the kick factors' Gauss-Legendre
-    integrals: 1e-10)."""
-    cfg = pancake_config(8, "cosmology.z_end=10.0", "max_step_log_a=0.05", INDIVIDUAL)
-    sim = SPHSimulation(cfg)
-    p, bg = sim.particles, sim.background
-    a0, a1 = p.time, 1.0 / 11.0
-    spy = Spy(p)
-    advance_comoving(p, sim.prm, a1, bg, sim.gravity, cfg.max_step_log_a, physics=spy)
-    want = bg.time_between(a0, a1)
-    assert spy.calls[0] > math.log(a1 / a0) / 0.05  # at least the capped steps
-    np.testing.assert_allclose(spy.total[p.ids], want, rtol=1e-10)
-
-
 def test_individual_steps_take_the_physics_time_step():
     """``cooling_time_step`` limits each particle's bin by its own cooling time: right after
     a system step no particle's step is longer than 1% of its cooling time (the bins are
@@ -142,13 +127,18 @@ def test_individual_steps_take_the_physics_time_step():
     assert max(seen) <= 1.0 + 1e-12, max(seen)
 
 
-def test_split_steps_take_the_mesh_force_on_pm_steps_only(monkeypatch):
-    """Comoving TreePM with individual steps: the long range is computed for all particles
-    once per PM step (at least one per ``max_step_log_a`` of the interval, fewer than the
-    system steps once the pancake's centre takes shorter steps: z = 100 -> 2), every particle is synchronised where it is, and after the interval the
-    stored forces and potentials are the totals: a fresh whole-force evaluation at the end
-    state gives the same accelerations (short + long = both: round-off, 1e-10 of the
-    largest) and potential energy."""
+def test_comoving_split_steps_and_physics_time(monkeypatch):
+    """The 2 x 8^3 pancake z = 100 -> 2 in ln a with individual steps (the centre takes
+    shorter steps as the caustic nears) and TreePM's split steps:
+
+    * each gas particle's cosmic time handed to the physics adds up to the cosmic time of
+      the interval (the kick factors' Gauss-Legendre integrals: 1e-10);
+    * the long range is computed for all particles once per PM step (at least one per
+      ``max_step_log_a`` of the interval, fewer than the system steps), with every
+      particle synchronised there;
+    * after the interval the stored forces and potentials are the totals: a fresh
+      whole-force evaluation at the end state gives the same accelerations (short + long =
+      both: round-off, 1e-10 of the largest) and potential energy."""
     from hydrotools.sph.gravity import Gravity
 
     cfg = pancake_config(8, "cosmology.z_end=2.0", "max_step_log_a=0.05", INDIVIDUAL)
@@ -167,8 +157,10 @@ def test_split_steps_take_the_mesh_force_on_pm_steps_only(monkeypatch):
 
     monkeypatch.setattr(Gravity, "forces", counted)
     a0, a1 = p.time, 1.0 / 3.0
-    steps = advance_comoving(p, sim.prm, a1, bg, grav, cfg.max_step_log_a)
+    spy = Spy(p)
+    steps = advance_comoving(p, sim.prm, a1, bg, grav, cfg.max_step_log_a, physics=spy)
     monkeypatch.undo()
+    np.testing.assert_allclose(spy.total[p.ids], bg.time_between(a0, a1), rtol=1e-10)
     assert math.log(a1 / a0) / 0.05 <= calls["long"] < steps, (calls, steps)
     assert calls["unsynchronised"] == 0
     acc, W = sim.dm.acc.copy(), grav.potential_energy(p)
