@@ -195,8 +195,9 @@ def lookup_state(nH, T, lookup):
 
 
 @numba.njit(inline="always", **_JIT)
-def lookup_state_log10(nH, log10T, lookup):
-    """:func:`lookup_state` at log10 T."""
+def _lookup_logs(nH, log10T, lookup):
+    """log10(cooling / n_H^2), log10(heating / n_H^2) and x_e interpolated bilinearly from a
+    packed table at (log10 n_H, log10 T), points off the grid at its edge."""
     nx = int(lookup[L_NX])
     ny = int(lookup[L_NY])
     sx = min(max((np.log10(nH) - lookup[L_X0]) * lookup[L_INVDX], 0.0), nx - 1.0)
@@ -206,29 +207,25 @@ def lookup_state_log10(nH, log10T, lookup):
     wx = sx - i
     wy = sy - j
     n = nx * ny
-    cool = 10.0 ** _bilinear_at(lookup, L_HEADER, i, j, ny, wx, wy)
-    heat = 10.0 ** _bilinear_at(lookup, L_HEADER + n, i, j, ny, wx, wy)
-    xe = _bilinear_at(lookup, L_HEADER + 2 * n, i, j, ny, wx, wy)
-    return nH * nH * (cool - heat), xe
+    log_cool = _bilinear_at(lookup, L_HEADER, i, j, ny, wx, wy)
+    log_heat = _bilinear_at(lookup, L_HEADER + n, i, j, ny, wx, wy)
+    return log_cool, log_heat, _bilinear_at(lookup, L_HEADER + 2 * n, i, j, ny, wx, wy)
+
+
+@numba.njit(inline="always", **_JIT)
+def lookup_state_log10(nH, log10T, lookup):
+    """:func:`lookup_state` at log10 T."""
+    log_cool, log_heat, xe = _lookup_logs(nH, log10T, lookup)
+    return nH * nH * (10.0**log_cool - 10.0**log_heat), xe
 
 
 @numba.njit(inline="always", **_JIT)
 def lookup_cool_heat_log10(nH, log10T, lookup):
     """(cooling, heating [erg s^-1 cm^-3], x_e) from a packed table at log10 T, interpolated
     as in :func:`lookup_state_log10` (whose Lambda_net is their difference)."""
-    nx = int(lookup[L_NX])
-    ny = int(lookup[L_NY])
-    sx = min(max((np.log10(nH) - lookup[L_X0]) * lookup[L_INVDX], 0.0), nx - 1.0)
-    sy = min(max((log10T - lookup[L_Y0]) * lookup[L_INVDY], 0.0), ny - 1.0)
-    i = min(int(sx), nx - 2)
-    j = min(int(sy), ny - 2)
-    wx = sx - i
-    wy = sy - j
-    n = nx * ny
+    log_cool, log_heat, xe = _lookup_logs(nH, log10T, lookup)
     n2 = nH * nH
-    cool = n2 * 10.0 ** _bilinear_at(lookup, L_HEADER, i, j, ny, wx, wy)
-    heat = n2 * 10.0 ** _bilinear_at(lookup, L_HEADER + n, i, j, ny, wx, wy)
-    return cool, heat, _bilinear_at(lookup, L_HEADER + 2 * n, i, j, ny, wx, wy)
+    return n2 * 10.0**log_cool, n2 * 10.0**log_heat, xe
 
 
 @numba.njit(inline="always", **_JIT)
